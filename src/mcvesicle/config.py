@@ -1,0 +1,291 @@
+"""Validated run configuration: one schema for every engine, read from TOML.
+
+Every model rejects unknown keys and non-finite numbers and is checked where it is built,
+so an engine never sees an invalid configuration. A ``[paper]`` table (the paper's own
+parameters eps, Q, C, lambda, kappa_bar, M) is expanded into the canonical physical form by
+:mod:`mcvesicle.parameters`; :func:`Config.to_toml` writes that canonical form.
+
+Example::
+
+    engine = "theory"
+    [physics]
+    reduced_area = 0.99865
+    viscosity_ratio = 1.0
+    capillary = 0.01
+    [membrane]
+    bending = [{mode = 2, amplitude = 0.008, phase = 0.0}]
+    [numerics]
+    t_end = 12.566
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+import tomli_w
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from . import parameters as par
+from .errors import ConfigError
+
+_STRICT = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
+
+
+class FourierMode(BaseModel):
+    """One term ``amplitude * cos(mode * theta0 + phase)`` of a field of the material label."""
+
+    model_config = _STRICT
+    mode: int = Field(ge=1, le=512)
+    amplitude: float
+    phase: float = 0.0
+
+
+def _evaluate(modes: tuple[FourierMode, ...], theta0: np.ndarray) -> np.ndarray:
+    out = np.zeros_like(theta0)
+    for m in modes:
+        out += m.amplitude * np.cos(m.mode * theta0 + m.phase)
+    return out
+
+
+class SpontaneousCurvature(BaseModel):
+    """a*H~(theta0) = mean + sum of modes (label ``eq: achi``)."""
+
+    model_config = _STRICT
+    mean: float = 0.0
+    modes: tuple[FourierMode, ...] = ()
+
+    def evaluate(self, theta0: np.ndarray) -> np.ndarray:
+        return self.mean + _evaluate(self.modes, np.asarray(theta0, dtype=float))
+
+
+class Membrane(BaseModel):
+    """Material fields over the Lagrangian label theta0 (the polar angle at t = 0).
+
+    ``bending``: B/<B> = 1 + sum amplitude*cos(mode*theta0 + phase); it must stay positive.
+    """
+
+    model_config = _STRICT
+    bending: tuple[FourierMode, ...] = ()
+    spontaneous_curvature: SpontaneousCurvature = SpontaneousCurvature()
+
+    @model_validator(mode="after")
+    def _positive_bending(self) -> Membrane:
+        theta0 = np.linspace(0.0, 2.0 * np.pi, 4096, endpoint=False)
+        low = float(np.min(self.bending_stiffness(theta0)))
+        if low <= 0.0:
+            raise ValueError(
+                f"bending: B/<B> = 1 + sum of modes must stay positive, its minimum is {low:.4g}"
+            )
+        return self
+
+    def bending_stiffness(self, theta0: np.ndarray) -> np.ndarray:
+        return 1.0 + _evaluate(self.bending, np.asarray(theta0, dtype=float))
+
+    @property
+    def max_mode(self) -> int:
+        modes = [m.mode for m in self.bending] + [m.mode for m in self.spontaneous_curvature.modes]
+        return max(modes, default=0)
+
+
+class Physics(BaseModel):
+    """Dimensionless physical parameters (DESIGN.md): lengths by a = L/(2 pi)."""
+
+    model_config = _STRICT
+    reduced_area: float = Field(gt=0.0, le=1.0)
+    viscosity_ratio: float = Field(default=1.0, gt=0.0)
+    capillary: float = Field(gt=0.0)
+    flow: Literal["shear", "extensional", "poiseuille"] = "shear"
+
+
+class Initial(BaseModel):
+    """Initial shape: mode 2 at ``inclination`` plus optional ``shape`` modes (relative weights).
+
+    r(theta)/a = 1 + s*(cos(2(theta - inclination)) + sum w_n cos(n theta + phase_n)), with
+    the overall amplitude s fixed by ``physics.reduced_area``.
+    """
+
+    model_config = _STRICT
+    inclination: float = math.pi / 4
+    shape: tuple[FourierMode, ...] = ()
+
+
+class Numerics(BaseModel):
+    """Discretisation. ``dt`` is the step (bim) or output spacing (theory), in strain units."""
+
+    model_config = _STRICT
+    t_end: float = Field(default=10.0, gt=0.0)
+    dt: float = Field(default=0.01, gt=0.0)
+    points: int = Field(default=64, ge=8, le=8192)
+    modes: int | None = Field(default=None, ge=2, le=256)
+    closure: Literal["area", "paper"] = "area"
+    advection: Literal["mean", "full"] = "mean"
+    order: Literal[1, 2] = 2
+    rtol: float = Field(default=1e-10, gt=0.0, lt=1e-2)
+
+    @model_validator(mode="after")
+    def _steps(self) -> Numerics:
+        if self.dt > self.t_end:
+            raise ValueError(f"dt ({self.dt}) must not exceed t_end ({self.t_end})")
+        if self.points % 2:
+            raise ValueError(f"points must be even, got {self.points}")
+        return self
+
+
+class Output(BaseModel):
+    model_config = _STRICT
+    save_every: int = Field(default=1, ge=1)
+
+
+class Paper(BaseModel):
+    """The paper's own parameter set, expanded into the canonical form (never stored)."""
+
+    model_config = _STRICT
+    eps: float = Field(gt=0.0, lt=0.8)
+    Q: float = Field(default=3.0, gt=0.0)
+    C: float = Field(gt=0.0)
+    lambda_: float = Field(default=1.0, gt=0.0, alias="lambda")
+    kappa_bar: float | None = None
+    kappa_bar_over_C: float | None = None
+    zeta_bar: float = 0.0
+    H0: float = 0.0
+    M: int = Field(default=2, ge=1, le=512)
+
+    @model_validator(mode="after")
+    def _kappa(self) -> Paper:
+        if (self.kappa_bar is None) == (self.kappa_bar_over_C is None):
+            raise ValueError("give exactly one of kappa_bar and kappa_bar_over_C")
+        if 1.5 * (self.eps * self.Q) ** 2 >= 1.0:
+            raise ValueError(
+                f"eps*Q = {self.eps * self.Q:.4g} gives reduced_area <= 0; need eps*Q < 0.8165"
+            )
+        return self
+
+    @property
+    def kappa(self) -> float:
+        return self.kappa_bar if self.kappa_bar is not None else self.kappa_bar_over_C * self.C
+
+    def canonical(self) -> dict[str, Any]:
+        """The [physics] and [membrane] tables this parameter set stands for."""
+        eps = self.eps
+        bending = []
+        if self.kappa != 0.0:
+            bending.append(
+                {"mode": self.M, "amplitude": par.amplitude_from_paper(eps, self.kappa)}
+            )
+        sc_modes = []
+        if self.zeta_bar != 0.0:
+            sc_modes.append(
+                {"mode": self.M, "amplitude": par.amplitude_from_paper(eps, self.zeta_bar)}
+            )
+        return {
+            "physics": {
+                "reduced_area": par.reduced_area_from_eps(eps, self.Q),
+                "viscosity_ratio": self.lambda_,
+                "capillary": par.capillary_from_paper(eps, self.C),
+            },
+            "membrane": {
+                "bending": bending,
+                "spontaneous_curvature": {"mean": self.H0, "modes": sc_modes},
+            },
+        }
+
+
+class Config(BaseModel):
+    """A whole run: engine, physics, membrane, initial state, numerics, output."""
+
+    model_config = _STRICT
+    engine: Literal["theory", "bim"] = "theory"
+    physics: Physics
+    membrane: Membrane = Membrane()
+    initial: Initial = Initial()
+    numerics: Numerics = Numerics()
+    output: Output = Output()
+
+    @model_validator(mode="before")
+    @classmethod
+    def _expand_paper(cls, data: Any) -> Any:
+        if not isinstance(data, dict) or "paper" not in data:
+            return data
+        data = dict(data)
+        clash = [k for k in ("physics", "membrane") if k in data]
+        if clash:
+            raise ValueError(f"give either [paper] or [{clash[0]}], not both")
+        paper = Paper.model_validate(data.pop("paper"))
+        data.update(paper.canonical())
+        return data
+
+    @model_validator(mode="after")
+    def _engine_specific(self) -> Config:
+        if self.engine == "theory":
+            if self.physics.flow != "shear":
+                raise ValueError("physics.flow: the theory engine supports only 'shear'")
+            if self.physics.reduced_area >= 1.0:
+                raise ValueError("physics.reduced_area: the theory needs a value below 1")
+            top = max([self.membrane.max_mode] + [m.mode for m in self.initial.shape] + [2])
+            if self.numerics.modes is not None and self.numerics.modes < top:
+                raise ValueError(
+                    f"numerics.modes ({self.numerics.modes}) must be >= the highest mode used "
+                    f"({top})"
+                )
+        return self
+
+    @property
+    def theory_modes(self) -> int:
+        """Shape modes the theory engine carries: the configured number or a safe default."""
+        if self.numerics.modes is not None:
+            return self.numerics.modes
+        top = max([self.membrane.max_mode] + [m.mode for m in self.initial.shape] + [2])
+        return max(6, top + 2)
+
+    def to_toml(self) -> str:
+        """The canonical configuration as TOML (reads back to an equal Config)."""
+        return tomli_w.dumps(self.model_dump(mode="json", exclude_none=True))
+
+    def replace(self, updates: dict[str, Any]) -> Config:
+        """A copy with dotted keys replaced, e.g. {"physics.viscosity_ratio": 2.0}."""
+        data = self.model_dump(mode="json", exclude_none=True)
+        for dotted, value in updates.items():
+            node = data
+            *head, last = dotted.split(".")
+            for key in head:
+                node = node.setdefault(key, {})
+            node[last] = value
+        return parse_config(data)
+
+
+def _format_error(err: ValidationError) -> str:
+    first = err.errors()[0]
+    loc = ".".join(str(p) for p in first["loc"])
+    msg = first["msg"].removeprefix("Value error, ")
+    if first["type"] == "extra_forbidden":
+        msg = "unknown key"
+    elif first["type"] == "missing":
+        msg = "required field is missing"
+    got = first.get("input")
+    if first["type"] not in ("missing", "extra_forbidden") and not isinstance(got, dict):
+        msg = f"{msg} (got {got!r})"
+    return f"{loc}: {msg}" if loc else msg
+
+
+def parse_config(data: dict[str, Any]) -> Config:
+    """Validate a configuration mapping; raise ConfigError with a one-line message."""
+    try:
+        return Config.model_validate(data)
+    except ValidationError as err:
+        raise ConfigError("", _format_error(err)) from None
+
+
+def load_config(path: str | Path) -> Config:
+    """Read and validate a TOML configuration file."""
+    path = Path(path)
+    if not path.is_file():
+        raise ConfigError(str(path), "no such configuration file")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
+        raise ConfigError(str(path), f"malformed TOML: {err}") from None
+    return parse_config(data)

@@ -1,0 +1,1 @@
+"""Boundary-integral engine for vesicles in Stokes flow (spectral, periodic quadrature)."""

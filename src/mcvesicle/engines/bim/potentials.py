@@ -1,0 +1,263 @@
+"""Stokes single- and double-layer potentials on a closed curve, spectrally accurate.
+
+Setting. The curve Gamma is sampled at N points (N even) equispaced in a periodic parameter
+``alpha_j = 2 pi j / N`` and traversed counter-clockwise, so that ``Curve.normal``
+``n = (t_y, -t_x)`` points outward and the curvature H is positive on a circle. The outer
+viscosity is 1; ``r = x - y`` (target minus source), ``rho = |r|``, ``h = 2 pi / N`` and
+``s'_j = |dX/dalpha|(alpha_j)`` (``Curve.speed``).
+
+Operators (kernels per unit arclength of the source point y)::
+
+    S[f](x) = 1/(4 pi) int_Gamma ( -log rho I + r r^T / rho^2 ) f(y) ds_y
+    D[q](x) = 1/pi     int_Gamma ( r . n_y ) r r^T / rho^4     q(y) ds_y
+
+S is the velocity of a force density f per unit length acting on a fluid of unit viscosity
+(the 2D Stokeslet). On Gamma, D is understood as its principal value; its kernel is smooth
+there, with diagonal limit ``-(H / (2 pi)) t t^T`` (expand ``r = -X' d + X'' d^2/2`` about the
+source, d = alpha_y - alpha_x: ``r . n_y = (X'' . n) d^2 / 2 = -H s'^2 d^2 / 2`` and
+``r r^T / rho^4 = t t^T / (s'^2 d^2)``).
+
+Sign conventions and jump relations (all verified in ``tests/test_bim_potentials.py``):
+
+* ``f`` is the force per unit length that the membrane exerts on the fluid, i.e. minus the
+  jump of the fluid traction: ``f = sigma_in n - sigma_out n``. For a drop with tension gamma
+  this is ``f = -gamma H n`` (pointing inwards).
+* ``S[f]`` is continuous across Gamma; its traction jumps by ``sigma_out n - sigma_in n = -f``.
+* ``D[q]`` jumps: ``D_out[q] = D[q] + q/2`` and ``D_in[q] = D[q] - q/2`` (limits from the
+  exterior / interior, D the principal value on Gamma). For a rigid-body field
+  ``q = U + omega (-y, x)``: ``D_in[q] = -q``, ``D_out[q] = 0``, hence ``D[q] = -q/2`` on Gamma.
+* With these, the interior (viscosity lam) and exterior (viscosity 1) Lorentz representations
+  add up to the interface equation
+
+      ((1 + lam)/2) u - (1 - lam) D[u] = u_inf + S[f]   on Gamma,
+
+  which for lam = 1 is ``u = u_inf + S[f]``.
+
+Discretisation. S uses Kress's product quadrature for the logarithm: with
+``L_ij = log(4 sin^2((alpha_i - alpha_j)/2))``,
+
+    S_ij = s'_j/(4 pi) [ -(1/2) (R_ij + h log(rho_ij^2 / e^{L_ij})) I + h r r^T / rho^2 ]_ij,
+
+where R are the weights of :func:`kress_weights`; on the diagonal ``log(rho^2 / e^L)`` is
+replaced by its limit ``log(s'_i^2)`` and ``r r^T / rho^2`` by ``t t^T``. D uses the trapezoidal
+rule, ``D_ij = (h/pi) (r . n_j) r r^T / rho^4 s'_j``, with diagonal ``-(h/(2 pi)) H_i s'_i t t^T``.
+Both are spectrally accurate for smooth Gamma and densities.
+
+Layout. A vector density on Gamma is stacked as ``[q_x; q_y]`` along the last axis, shape
+``(..., 2N)`` (first the N x-components, then the N y-components); matrices are
+``(..., 2N, 2N)`` and act on that layout. A leading batch axis ``(K, N)`` of the curve gives a
+batch of K independent operators. Off-surface targets are ``(..., M, 2)`` arrays of points and
+the velocities returned there have the same shape.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from mcvesicle.geometry import Curve
+
+Array = NDArray[np.float64]
+
+__all__ = [
+    "apply_double_layer",
+    "apply_single_layer",
+    "double_layer_matrix",
+    "evaluate_double_layer_off",
+    "evaluate_single_layer_off",
+    "kress_weights",
+    "single_layer_matrix",
+    "split_components",
+    "stack_components",
+]
+
+
+def stack_components(qx: ArrayLike, qy: ArrayLike) -> Array:
+    """Stack components (..., N), (..., N) into the density layout [q_x; q_y] of shape (..., 2N)."""
+    return np.concatenate([np.asarray(qx, dtype=float), np.asarray(qy, dtype=float)], axis=-1)
+
+
+def split_components(q: ArrayLike) -> tuple[Array, Array]:
+    """Inverse of :func:`stack_components`: (..., 2N) -> (q_x, q_y), each (..., N)."""
+    q = np.asarray(q, dtype=float)
+    n = q.shape[-1] // 2
+    return q[..., :n], q[..., n:]
+
+
+def _circulant(first_column: Array) -> Array:
+    """The circulant matrix C_ij = c_{(i - j) mod N} of a vector c."""
+    n = first_column.shape[-1]
+    idx = np.arange(n)
+    return first_column[(idx[:, None] - idx[None, :]) % n]
+
+
+@lru_cache(maxsize=64)
+def _kress_column(n: int) -> Array:
+    """First column c_k = R(2 pi k / N) of the Kress weights (R as in :func:`kress_weights`)."""
+    if n < 4 or n % 2:
+        raise ValueError(f"Kress quadrature needs an even number of points >= 4, got {n}")
+    m = np.arange(n // 2 + 1, dtype=float)
+    coeff = np.zeros(n // 2 + 1)
+    coeff[1:] = -2.0 * np.pi / m[1:]  # rfft-normalised symbol; the Nyquist term gets -2 pi/(N/2)
+    column = np.fft.irfft(coeff, n=n)
+    column.setflags(write=False)
+    return column
+
+
+@lru_cache(maxsize=64)
+def _log_split(n: int) -> Array:
+    """A = R - h L off the diagonal, A_ii = R_ii: the parameter-only part of the log term."""
+    h = 2.0 * np.pi / n
+    k = np.arange(n)
+    log4sin2 = np.zeros(n)
+    log4sin2[1:] = np.log(4.0 * np.sin(np.pi * k[1:] / n) ** 2)
+    a = _circulant(_kress_column(n) - h * log4sin2)
+    a.setflags(write=False)
+    return a
+
+
+def kress_weights(n: int) -> Array:
+    """Kress weights R_ij for int_0^{2 pi} log(4 sin^2((t_i - tau)/2)) phi(tau) dtau.
+
+    ``sum_j R_ij phi(t_j)`` is exact for trigonometric polynomials of degree <= N/2, with
+    ``t_j = 2 pi j / N``, ``R_ij = R(t_i - t_j)`` and
+    ``R(t) = -(4 pi/N) sum_{m=1}^{N/2-1} cos(m t)/m - (4 pi/N^2) cos(N t/2)``
+    (Kress, Linear Integral Equations, sec. 12.3). N must be even.
+    """
+    return _circulant(_kress_column(n))
+
+
+def _pairwise(curve: Curve) -> tuple[Array, Array, Array]:
+    """r = X_i - X_j and rho^2 for all node pairs, (..., N, N), with r_ii := X'_i, rho_ii^2 := s'^2.
+
+    The diagonal substitution makes ``r r^T / rho^2 -> t t^T`` and ``log rho^2 -> log s'^2``.
+    """
+    n = curve.n_points
+    diag = np.arange(n)
+    rx = curve.x[..., :, None] - curve.x[..., None, :]
+    ry = curve.y[..., :, None] - curve.y[..., None, :]
+    rx[..., diag, diag] = curve.dx
+    ry[..., diag, diag] = curve.dy
+    r2 = rx * rx
+    r2 += ry * ry
+    return rx, ry, r2
+
+
+def _tensor_blocks(c: Array, rx: Array, ry: Array, iso: Array | None = None) -> Array:
+    """The (..., 2N, 2N) matrix with blocks c r_a r_b (+ iso on the diagonal blocks).
+
+    Written in place into the output to keep the number of N x N temporaries small.
+    """
+    n = c.shape[-1]
+    out = np.empty((*c.shape[:-2], 2 * n, 2 * n))
+    xx, xy, yx, yy = out[..., :n, :n], out[..., :n, n:], out[..., n:, :n], out[..., n:, n:]
+    np.multiply(c, rx, out=xy)
+    xy *= ry
+    yx[...] = xy
+    np.multiply(c, rx, out=xx)
+    xx *= rx
+    np.multiply(c, ry, out=yy)
+    yy *= ry
+    if iso is not None:
+        xx += iso
+        yy += iso
+    return out
+
+
+def single_layer_matrix(curve: Curve) -> Array:
+    """Matrix (..., 2N, 2N) of S on Gamma acting on [f_x; f_y] (Kress + trapezoid, see module).
+
+    S_ij = s'_j/(4 pi) [ -(1/2)(R_ij - h L_ij + h log rho_ij^2) I + h r_ij r_ij^T / rho_ij^2 ],
+    with diagonal limits log rho_ii^2 - L_ii -> log s'_i^2 and r r^T/rho^2 -> t_i t_i^T.
+    """
+    n = curve.n_points
+    h = 2.0 * np.pi / n
+    rx, ry, r2 = _pairwise(curve)
+    w = (curve.speed / (4.0 * np.pi))[..., None, :]  # source weight s'_j / (4 pi)
+    log_part = np.log(r2)
+    log_part *= h
+    log_part += _log_split(n)
+    log_part *= -0.5 * w
+    np.divide(h * w, r2, out=r2)
+    return _tensor_blocks(r2, rx, ry, log_part)
+
+
+def double_layer_matrix(curve: Curve) -> Array:
+    """Matrix (..., 2N, 2N) of the principal-value D on Gamma acting on [q_x; q_y] (trapezoid).
+
+    D_ij = (h/pi) (r_ij . n_j) s'_j r_ij r_ij^T / rho_ij^4, diagonal -(h/(2 pi)) H_i s'_i t_i t_i^T.
+    """
+    n = curve.n_points
+    h = 2.0 * np.pi / n
+    rx, ry, r2 = _pairwise(curve)
+    # (r . n_j) s'_j = r_x dy_j - r_y dx_j; c_ij = (h/pi) (r . n_j) s'_j / rho^2.
+    c = (h / np.pi) * (rx * curve.dy[..., None, :] - ry * curve.dx[..., None, :]) / r2
+    diag = np.arange(n)
+    c[..., diag, diag] = -(h / (2.0 * np.pi)) * curve.curvature * curve.speed
+    c /= r2
+    return _tensor_blocks(c, rx, ry)
+
+
+def _matvec(matrix: Array, q: ArrayLike) -> Array:
+    q = np.asarray(q, dtype=float)
+    if q.shape[-1] != matrix.shape[-1]:
+        raise ValueError(f"density must have last axis 2N = {matrix.shape[-1]}, got {q.shape}")
+    return np.matmul(matrix, q[..., None])[..., 0]
+
+
+def apply_single_layer(curve: Curve, f: ArrayLike) -> Array:
+    """S[f] on Gamma for a density f stacked as (..., 2N); returns (..., 2N)."""
+    return _matvec(single_layer_matrix(curve), f)
+
+
+def apply_double_layer(curve: Curve, q: ArrayLike) -> Array:
+    """Principal-value D[q] on Gamma for q stacked as (..., 2N); returns (..., 2N)."""
+    return _matvec(double_layer_matrix(curve), q)
+
+
+def _off_pairs(curve: Curve, targets: ArrayLike) -> tuple[Array, Array, Array]:
+    """r = x_m - X_j for targets (..., M, 2) and nodes: rx, ry, rho^2 of shape (..., M, N)."""
+    targets = np.asarray(targets, dtype=float)
+    if targets.shape[-1] != 2:
+        raise ValueError(f"targets must have shape (..., M, 2), got {targets.shape}")
+    rx = targets[..., :, 0, None] - curve.x[..., None, :]
+    ry = targets[..., :, 1, None] - curve.y[..., None, :]
+    r2 = rx * rx + ry * ry
+    if np.any(r2 == 0.0):
+        raise ValueError("a target point coincides with a node of the curve")
+    return rx, ry, r2
+
+
+def evaluate_single_layer_off(curve: Curve, f: ArrayLike, targets: ArrayLike) -> Array:
+    """S[f] at points off Gamma by the trapezoidal rule; f (..., 2N), targets/result (..., M, 2).
+
+    u(x_m) = h/(4 pi) sum_j ( -(1/2) log rho_mj^2 I + r r^T / rho^2 ) f_j s'_j. Spectrally
+    accurate only for targets farther than a few spacings h s' from Gamma.
+    """
+    n = curve.n_points
+    fx, fy = split_components(f)
+    rx, ry, r2 = _off_pairs(curve, targets)
+    ws = (2.0 * np.pi / n) / (4.0 * np.pi) * curve.speed
+    gx, gy = (fx * ws)[..., None, :], (fy * ws)[..., None, :]
+    proj = (rx * gx + ry * gy) / r2
+    log_r = -0.5 * np.log(r2)
+    ux = (log_r * gx + rx * proj).sum(axis=-1)
+    uy = (log_r * gy + ry * proj).sum(axis=-1)
+    return np.stack([ux, uy], axis=-1)
+
+
+def evaluate_double_layer_off(curve: Curve, q: ArrayLike, targets: ArrayLike) -> Array:
+    """D[q] at points off Gamma by the trapezoidal rule; q (..., 2N), targets/result (..., M, 2).
+
+    u(x_m) = (h/pi) sum_j (r_mj . n_j) r r^T / rho^4 q_j s'_j; this is the limit-free value
+    (D_in = D - q/2 near Gamma from inside, D_out = D + q/2 from outside). Spectrally accurate
+    only for targets farther than a few spacings h s' from Gamma.
+    """
+    n = curve.n_points
+    qx, qy = split_components(q)
+    rx, ry, r2 = _off_pairs(curve, targets)
+    rn_s = rx * curve.dy[..., None, :] - ry * curve.dx[..., None, :]  # (r . n_j) s'_j
+    c = (2.0 / n) * rn_s * (rx * qx[..., None, :] + ry * qy[..., None, :]) / (r2 * r2)
+    return np.stack([(c * rx).sum(axis=-1), (c * ry).sum(axis=-1)], axis=-1)

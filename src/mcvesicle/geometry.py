@@ -1,0 +1,290 @@
+"""Spectral geometry of closed plane curves (no fluid knowledge).
+
+A curve is sampled at N points ``(x_j, y_j)``, equispaced in a periodic parameter
+``alpha_j = 2 pi j / N`` and traversed counter-clockwise. Derivatives in ``alpha`` are
+computed by FFT, and integrals by the trapezoidal rule, which is spectrally accurate for
+smooth periodic integrands. Every function accepts a leading batch axis: arrays of shape
+``(..., N)`` are treated as independent curves along the last axis.
+
+Conventions follow the paper (appendix E): the outward normal is the tangent rotated
+clockwise, the curvature ``H = s . dn/ds`` is positive on a counter-clockwise circle, and
+the inclination angle is that of the long axis of the ellipse with the same inertia tensor
+(labels ``eq:InertiaTensor``, ``eq:ddef``, ``eqn:incAngle``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import brentq
+
+from .errors import DegenerateShapeError
+
+Array = NDArray[np.float64]
+
+
+def wavenumbers(n: int) -> Array:
+    """Integer wavenumbers of an n-point FFT, with the Nyquist mode zeroed (odd derivatives)."""
+    k = np.fft.fftfreq(n, d=1.0 / n)
+    if n % 2 == 0:
+        k[n // 2] = 0.0
+    return k
+
+
+def fourier_derivative(f: ArrayLike, order: int = 1) -> Array:
+    """Spectral derivative d^order f / d alpha^order of periodic samples along the last axis.
+
+    For odd orders the Nyquist coefficient is dropped so that real input gives real output
+    and the operator stays skew-adjoint.
+    """
+    f = np.asarray(f, dtype=float)
+    n = f.shape[-1]
+    if order == 0:
+        return f.copy()
+    k = np.fft.fftfreq(n, d=1.0 / n)
+    if order % 2 == 1 and n % 2 == 0:
+        k = k.copy()
+        k[n // 2] = 0.0
+    return np.fft.irfft(np.fft.rfft(f, axis=-1) * (1j * k[: n // 2 + 1]) ** order, n=n, axis=-1)
+
+
+def _trapezoid(f: Array) -> Array:
+    """Integral over one period of samples equispaced in alpha on [0, 2 pi)."""
+    return f.sum(axis=-1) * (2.0 * np.pi / f.shape[-1])
+
+
+@dataclass(frozen=True)
+class Curve:
+    """A sampled closed curve with its first geometric quantities.
+
+    Attributes are arrays of shape ``(..., N)`` unless stated otherwise.
+    """
+
+    x: Array
+    y: Array
+    dx: Array  # dx/dalpha
+    dy: Array
+    speed: Array  # |dr/dalpha| = ds/dalpha
+    curvature: Array  # H = (x' y'' - y' x'') / |r'|^3
+
+    @classmethod
+    def from_points(cls, x: ArrayLike, y: ArrayLike) -> Curve:
+        x = np.asarray(x, dtype=float)
+        y = np.asarray(y, dtype=float)
+        if x.shape != y.shape or x.shape[-1] < 4:
+            raise ValueError("x and y must have the same shape with at least 4 points")
+        dx, dy = fourier_derivative(x), fourier_derivative(y)
+        ddx, ddy = fourier_derivative(x, 2), fourier_derivative(y, 2)
+        speed = np.hypot(dx, dy)
+        return cls(x, y, dx, dy, speed, (dx * ddy - dy * ddx) / speed**3)
+
+    @property
+    def n_points(self) -> int:
+        return self.x.shape[-1]
+
+    @property
+    def tangent(self) -> tuple[Array, Array]:
+        return self.dx / self.speed, self.dy / self.speed
+
+    @property
+    def normal(self) -> tuple[Array, Array]:
+        """Outward unit normal (tangent rotated clockwise) of a counter-clockwise curve."""
+        tx, ty = self.tangent
+        return ty, -tx
+
+    @property
+    def length(self) -> Array:
+        return _trapezoid(self.speed)
+
+    @property
+    def area(self) -> Array:
+        return 0.5 * _trapezoid(self.x * self.dy - self.y * self.dx)
+
+    @property
+    def reduced_area(self) -> Array:
+        """R_A = 4 pi A / L^2, unity for a circle."""
+        return 4.0 * np.pi * self.area / self.length**2
+
+    @property
+    def centroid(self) -> tuple[Array, Array]:
+        area = self.area
+        cx = _trapezoid(0.5 * self.x**2 * self.dy) / area
+        cy = -_trapezoid(0.5 * self.y**2 * self.dx) / area
+        return cx, cy
+
+    def second_moments(self) -> tuple[Array, Array, Array]:
+        """Area moments (int x^2, int xy, int y^2) of the enclosed region about its centroid.
+
+        The paper's inertia tensor (label ``eq:InertiaTensor``) is
+        ``[[Myy, -Mxy], [-Mxy, Mxx]]`` in terms of these.
+        """
+        cx, cy = self.centroid
+        u = self.x - np.asarray(cx)[..., None]
+        v = self.y - np.asarray(cy)[..., None]
+        mxx = _trapezoid(u**3 * self.dy) / 3.0
+        myy = -_trapezoid(v**3 * self.dx) / 3.0
+        mxy = _trapezoid(0.5 * u**2 * v * self.dy)
+        return mxx, mxy, myy
+
+    def inertia_tensor(self) -> Array:
+        """The paper's tensor int [[y^2, -xy], [-xy, x^2]] dx dy about the centroid, (..., 2, 2)."""
+        mxx, mxy, myy = self.second_moments()
+        return np.stack([np.stack([myy, -mxy], -1), np.stack([-mxy, mxx], -1)], -2)
+
+    def deformation(self) -> Array:
+        """Taylor deformation D = (L1 - L2)/(L1 + L2) of the equivalent ellipse (``eq:ddef``)."""
+        lam = np.linalg.eigvalsh(self.inertia_tensor())
+        s1, s2 = np.sqrt(lam[..., 1]), np.sqrt(lam[..., 0])
+        return (s1 - s2) / (s1 + s2)
+
+    def inclination_angle(self) -> Array:
+        """Angle of the long axis from the flow (x) direction, folded into (-pi/2, pi/2]."""
+        mxx, mxy, myy = self.second_moments()
+        return fold_inclination(0.5 * np.arctan2(2.0 * mxy, mxx - myy))
+
+    def radius_modes(self, n_modes: int) -> tuple[Array, Array]:
+        """Fourier modes of the radius about the centroid, normalised by a = L / (2 pi).
+
+        r(theta)/a = 1 + sum_{n>=0} a_n cos(n theta) + b_n sin(n theta) (label ``eqn:rhodef``,
+        with the paper's eps included), for a curve that is star-shaped about its centroid.
+        The integral over the polar angle is changed to one over alpha,
+        a_n = (1/pi) int r cos(n theta) theta'(alpha) d alpha, so no interpolation is needed.
+        Returns arrays of shape (..., n_modes + 1) for n = 0..n_modes.
+        """
+        cx, cy = self.centroid
+        u = self.x - np.asarray(cx)[..., None]
+        v = self.y - np.asarray(cy)[..., None]
+        r2 = u**2 + v**2
+        dtheta = (u * self.dy - v * self.dx) / r2
+        if np.any(dtheta <= 0.0):
+            raise DegenerateShapeError("curve is not star-shaped about its centroid")
+        scale = (self.length / (2.0 * np.pi))[..., None]
+        rho = np.sqrt(r2) / scale
+        theta = np.arctan2(v, u)
+        n = np.arange(n_modes + 1)
+        phase = n * theta[..., None]  # (..., N, n_modes+1)
+        weight = (rho * dtheta)[..., None] * (2.0 * np.pi / self.n_points) / np.pi
+        a = (weight * np.cos(phase)).sum(axis=-2)
+        b = (weight * np.sin(phase)).sum(axis=-2)
+        a[..., 0] = a[..., 0] / 2.0 - 1.0
+        return a, b
+
+
+def fold_inclination(phi: ArrayLike) -> Array:
+    """Fold an inclination angle (defined modulo pi) into (-pi/2, pi/2]."""
+    phi = np.asarray(phi, dtype=float)
+    return np.pi / 2 - np.mod(np.pi / 2 - phi, np.pi)
+
+
+def unwrap_inclination(phi: ArrayLike, axis: int = -1) -> Array:
+    """Make a time series of inclination angles continuous (through tumbles), period pi."""
+    return 0.5 * np.unwrap(2.0 * np.asarray(phi, dtype=float), axis=axis)
+
+
+def curve_from_modes(
+    a: ArrayLike, b: ArrayLike, n_points: int, *, offset: float = 0.0
+) -> tuple[Array, Array, Array]:
+    """Points of r(theta) = 1 + sum_n a_n cos(n theta) + b_n sin(n theta), theta equispaced.
+
+    ``a`` and ``b`` hold modes n = 0, 1, ...; returns (x, y, theta) with
+    theta_j = offset + 2 pi j / N.
+    """
+    a = np.asarray(a, dtype=float)
+    b = np.asarray(b, dtype=float)
+    theta = offset + 2.0 * np.pi * np.arange(n_points) / n_points
+    n = np.arange(a.shape[-1])
+    r = 1.0 + np.cos(np.outer(theta, n)) @ a + np.sin(np.outer(theta, n)) @ b
+    if np.any(r <= 0.0):
+        raise DegenerateShapeError("shape modes give a non-positive radius")
+    return r * np.cos(theta), r * np.sin(theta), theta
+
+
+def resample_equal_arclength(curve: Curve, n_points: int | None = None) -> Array:
+    """Parameter values alpha at which the curve's points are equispaced in arclength.
+
+    Solves s(alpha_j) = j L / N by Newton's method on the spectral arclength function.
+    """
+    n = curve.n_points if n_points is None else n_points
+    speed = curve.speed
+    k = np.fft.rfftfreq(speed.size, d=1.0 / speed.size)
+    c = np.fft.rfft(speed) / speed.size
+    mean = c[0].real
+    length = 2.0 * np.pi * mean
+    targets = length * np.arange(n) / n
+
+    def s_of(alpha: Array) -> tuple[Array, Array]:
+        # s(alpha) = mean*alpha + sum_k 2 Re(c_k (e^{ik alpha} - 1)/(ik)); ds/dalpha = speed.
+        e = np.exp(1j * np.outer(alpha, k[1:]))
+        s = mean * alpha + 2.0 * np.real((e - 1.0) @ (c[1:] / (1j * k[1:])))
+        ds = mean + 2.0 * np.real(e @ c[1:])
+        return s, ds
+
+    alpha = 2.0 * np.pi * np.arange(n) / n
+    for _ in range(50):
+        s, ds = s_of(alpha)
+        step = (s - targets) / ds
+        alpha = alpha - step
+        if np.max(np.abs(step)) < 1e-14:
+            break
+    return alpha
+
+
+def interpolate_periodic(f: ArrayLike, alpha: ArrayLike) -> Array:
+    """Trigonometric interpolation of samples f (equispaced on [0, 2 pi)) at points alpha."""
+    f = np.asarray(f, dtype=float)
+    n = f.shape[-1]
+    c = np.fft.fft(f, axis=-1) / n
+    k = np.fft.fftfreq(n, d=1.0 / n)
+    if n % 2 == 0:
+        c = c.copy()
+        c[..., n // 2] *= 0.5  # split the Nyquist mode symmetrically so the result is real
+        k = np.append(k, n // 2)
+        c = np.append(c, c[..., n // 2 : n // 2 + 1], axis=-1)
+    return np.real(np.exp(1j * np.outer(np.asarray(alpha, dtype=float), k)) @ c.T).T
+
+
+def shape_with_reduced_area(
+    reduced_area: float,
+    direction: dict[int, tuple[float, float]],
+    n_points: int,
+) -> tuple[Array, Array, Array]:
+    """A curve of length 2 pi with exactly the given reduced area.
+
+    The shape is r(theta) = 1 + s * sum_n (p_n cos(n theta) + q_n sin(n theta)) for the
+    ``direction`` {n: (p_n, q_n)}, rescaled to length 2 pi, with the amplitude s found by
+    root finding so that 4 pi A / L^2 equals ``reduced_area`` to rounding error.
+    Returns (x, y, theta) with theta the polar angle of each point (equispaced).
+    """
+    if not 0.0 < reduced_area <= 1.0:
+        raise ValueError("reduced_area must lie in (0, 1]")
+    nmax = max(direction) if direction else 0
+    p = np.zeros(nmax + 1)
+    q = np.zeros(nmax + 1)
+    for n, (pn, qn) in direction.items():
+        p[n], q[n] = pn, qn
+    if reduced_area == 1.0 or not np.any(p[2:] ** 2 + q[2:] ** 2 > 0):
+        if reduced_area < 1.0:
+            raise ValueError("a shape direction with modes n >= 2 is needed for reduced_area < 1")
+        x, y, theta = curve_from_modes(np.zeros(1), np.zeros(1), n_points)
+        return x, y, theta
+    theta = 2.0 * np.pi * np.arange(n_points) / n_points
+    n = np.arange(nmax + 1)
+    pattern = np.cos(np.outer(theta, n)) @ p + np.sin(np.outer(theta, n)) @ q
+    s_max = 0.95 / max(np.max(-pattern), 1e-300) if np.any(pattern < 0) else 10.0
+
+    def ra(s: float) -> float:
+        r = 1.0 + s * pattern
+        return float(Curve.from_points(r * np.cos(theta), r * np.sin(theta)).reduced_area)
+
+    if ra(s_max) > reduced_area:
+        raise ValueError(
+            f"reduced_area {reduced_area} cannot be reached with these shape modes "
+            f"(smallest reachable {ra(s_max):.3f})"
+        )
+    s = brentq(lambda s: ra(s) - reduced_area, 0.0, s_max, xtol=1e-15, rtol=1e-15)
+    r = 1.0 + s * pattern
+    x, y = r * np.cos(theta), r * np.sin(theta)
+    scale = 2.0 * np.pi / float(Curve.from_points(x, y).length)
+    return scale * x, scale * y, theta

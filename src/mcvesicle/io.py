@@ -1,0 +1,305 @@
+"""Trajectory files: an :class:`xarray.Dataset` stored as NetCDF4 through the h5netcdf engine.
+
+Dimensions are ``time`` (coordinate in strain units), ``point`` (membrane points) and ``mode``
+(integer Fourier mode numbers). Lengths are in units of a = L/(2 pi), stresses of
+mu_out * shear_rate; the bending rigidity is relative to its membrane average ``<B>``.
+Files are written
+atomically, so a target path either holds a complete, readable file or is left untouched.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import importlib.metadata
+import os
+import tomllib
+import uuid
+from collections.abc import Mapping
+from datetime import UTC, datetime
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from numpy.typing import ArrayLike
+
+from .errors import McvesicleError
+
+__all__ = [
+    "POINT_VARIABLES",
+    "REQUIRED_ATTRS",
+    "REQUIRED_VARIABLES",
+    "SCALAR_VARIABLES",
+    "VARIABLE_ATTRS",
+    "TrajectoryError",
+    "is_complete",
+    "make_trajectory",
+    "read_trajectory",
+    "write_trajectory",
+]
+
+TIME_UNITS = "strain (shear rate x time)"
+
+POINT_VARIABLES: tuple[str, ...] = ("x", "y", "bending", "spontaneous_curvature", "tension")
+"""Variables on (time, point)."""
+
+SCALAR_VARIABLES: tuple[str, ...] = (
+    "area",
+    "length",
+    "reduced_area",
+    "inclination_angle",
+    "deformation",
+    "material_phase",
+)
+"""Variables on (time,)."""
+
+MODE_VARIABLES: tuple[str, ...] = ("a", "b")
+"""Variables on (time, mode)."""
+
+REQUIRED_VARIABLES: tuple[str, ...] = POINT_VARIABLES + SCALAR_VARIABLES + MODE_VARIABLES
+"""Data variables every trajectory holds (besides the coordinates ``time`` and ``mode``)."""
+
+REQUIRED_ATTRS: tuple[str, ...] = ("config", "version", "engine", "status", "created")
+"""Global attributes every trajectory holds."""
+
+_DIMS: dict[str, tuple[str, ...]] = {
+    **dict.fromkeys(POINT_VARIABLES, ("time", "point")),
+    **dict.fromkeys(SCALAR_VARIABLES, ("time",)),
+    **dict.fromkeys(MODE_VARIABLES, ("time", "mode")),
+    "time": ("time",),
+    "mode": ("mode",),
+}
+
+VARIABLE_ATTRS: dict[str, dict[str, str]] = {
+    "time": {"long_name": "time", "units": TIME_UNITS},
+    "mode": {"long_name": "Fourier mode number", "units": "1"},
+    "x": {"long_name": "membrane x coordinate (flow direction)", "units": "a"},
+    "y": {"long_name": "membrane y coordinate (shear gradient direction)", "units": "a"},
+    "bending": {"long_name": "bending rigidity relative to its mean, B/<B>", "units": "1"},
+    "spontaneous_curvature": {"long_name": "spontaneous curvature a*H~", "units": "1/a"},
+    "tension": {"long_name": "membrane tension", "units": "mu_out a shear_rate"},
+    "area": {"long_name": "enclosed area", "units": "a^2"},
+    "length": {"long_name": "membrane length", "units": "a"},
+    "reduced_area": {"long_name": "reduced area, 4 pi area / length^2", "units": "1"},
+    "inclination_angle": {
+        "long_name": "inclination angle from the flow direction, counter-clockwise, unwrapped",
+        "units": "rad",
+    },
+    "deformation": {"long_name": "deformation parameter", "units": "1"},
+    "material_phase": {"long_name": "polar angle of the marked material point", "units": "rad"},
+    "a": {"long_name": "cosine mode of r(theta)/a - 1 about the centroid", "units": "1"},
+    "b": {"long_name": "sine mode of r(theta)/a - 1 about the centroid", "units": "1"},
+}
+"""Default ``long_name`` and ``units`` of each variable and coordinate."""
+
+
+class TrajectoryError(McvesicleError, ValueError):
+    """A trajectory file is missing, unreadable, truncated or lacks required content."""
+
+
+def _package_version() -> str:
+    try:
+        from . import __version__
+
+        return str(__version__)
+    except ImportError:
+        pass
+    try:
+        return importlib.metadata.version("mcvesicle")
+    except importlib.metadata.PackageNotFoundError:
+        return "0+unknown"
+
+
+def _one_line(exc: BaseException) -> str:
+    text = str(exc).strip().splitlines()
+    return f"{type(exc).__name__}: {text[0]}" if text else type(exc).__name__
+
+
+def _check_status(status: str) -> None:
+    if status != "complete" and not status.startswith("failed:"):
+        raise ValueError(f"status must be 'complete' or 'failed: <reason>', got {status!r}")
+
+
+def _as_float(name: str, value: ArrayLike, shape: tuple[int, ...], dims: str) -> np.ndarray:
+    arr = np.asarray(value, dtype=np.float64)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape ({dims}) = {shape}, got {arr.shape}")
+    return arr
+
+
+def make_trajectory(
+    time: ArrayLike,
+    *,
+    x: ArrayLike,
+    y: ArrayLike,
+    bending: ArrayLike,
+    spontaneous_curvature: ArrayLike,
+    tension: ArrayLike,
+    area: ArrayLike,
+    length: ArrayLike,
+    reduced_area: ArrayLike,
+    inclination_angle: ArrayLike,
+    deformation: ArrayLike,
+    material_phase: ArrayLike,
+    modes: ArrayLike,
+    a: ArrayLike,
+    b: ArrayLike,
+    config_toml: str,
+    engine: str,
+    status: str = "complete",
+    extra: Mapping[str, ArrayLike] | None = None,
+) -> xr.Dataset:
+    """Build a validated trajectory dataset.
+
+    ``time`` is 1-D and strictly increasing (strain units); the number of points is taken from
+    ``x``. ``extra`` maps further names to (time,) arrays; an ``xarray.DataArray`` value keeps its
+    ``long_name``/``units`` attrs (defaults: the name and ``"1"``). Raises ``ValueError`` naming
+    the offending variable and the expected shape.
+    """
+    t = np.asarray(time, dtype=np.float64)
+    if t.ndim != 1:
+        raise ValueError(f"time must be 1-D (time,), got shape {t.shape}")
+    if not np.all(np.isfinite(t)) or np.any(np.diff(t) <= 0):
+        raise ValueError("time must be finite and strictly increasing")
+    nt = t.size
+    xa = np.asarray(x, dtype=np.float64)
+    if xa.ndim != 2 or xa.shape[0] != nt:
+        raise ValueError(f"x must have shape (time, point) = ({nt}, npoint), got {xa.shape}")
+    npt = xa.shape[1]
+    m = np.asarray(modes)
+    if m.ndim != 1 or (m.size and not np.all(np.isfinite(m.astype(np.float64)))):
+        raise ValueError(f"modes must be a 1-D array of integers, got shape {m.shape}")
+    mi = m.astype(np.int64)
+    if not np.array_equal(mi, m):
+        raise ValueError("modes must hold integer mode numbers")
+    if not isinstance(config_toml, str):
+        raise ValueError("config_toml must be a TOML string")
+    try:
+        tomllib.loads(config_toml)
+    except tomllib.TOMLDecodeError as exc:
+        raise ValueError(f"config_toml is not valid TOML: {_one_line(exc)}") from None
+    if not isinstance(engine, str) or not engine:
+        raise ValueError("engine must be a non-empty string")
+    _check_status(status)
+
+    point = {"x": xa, "y": y, "bending": bending}
+    point |= {"spontaneous_curvature": spontaneous_curvature, "tension": tension}
+    scalar = {"area": area, "length": length, "reduced_area": reduced_area}
+    scalar |= {"inclination_angle": inclination_angle, "deformation": deformation}
+    scalar |= {"material_phase": material_phase}
+    data: dict[str, xr.Variable] = {}
+    for name, value in point.items():
+        arr = _as_float(name, value, (nt, npt), "time, point")
+        data[name] = xr.Variable(("time", "point"), arr, VARIABLE_ATTRS[name])
+    for name, value in scalar.items():
+        data[name] = xr.Variable(
+            ("time",), _as_float(name, value, (nt,), "time"), VARIABLE_ATTRS[name]
+        )
+    for name, value in {"a": a, "b": b}.items():
+        arr = _as_float(name, value, (nt, mi.size), "time, mode")
+        data[name] = xr.Variable(("time", "mode"), arr, VARIABLE_ATTRS[name])
+    for name, value in (extra or {}).items():
+        if not isinstance(name, str) or not name or name in data or name in _DIMS:
+            raise ValueError(f"extra variable name {name!r} is empty or clashes with a built-in")
+        attrs = {"long_name": name, "units": "1"}
+        if isinstance(value, xr.DataArray):
+            attrs |= {k: str(v) for k, v in value.attrs.items() if k in ("long_name", "units")}
+        data[name] = xr.Variable(("time",), _as_float(name, value, (nt,), "time"), attrs)
+
+    coords = {
+        "time": xr.Variable(("time",), t, VARIABLE_ATTRS["time"]),
+        "mode": xr.Variable(("mode",), mi, VARIABLE_ATTRS["mode"]),
+    }
+    attrs = {
+        "config": config_toml,
+        "version": _package_version(),
+        "engine": engine,
+        "status": status,
+        "created": datetime.now(UTC).isoformat(timespec="seconds"),
+    }
+    return xr.Dataset(data, coords=coords, attrs=attrs)
+
+
+def _check_dataset(ds: xr.Dataset, where: str) -> None:
+    """Raise TrajectoryError unless ``ds`` has every required variable, dim and attr."""
+    missing = [n for n in (*REQUIRED_VARIABLES, "time", "mode") if n not in ds.variables]
+    if missing:
+        raise TrajectoryError(f"{where}: missing required variables {', '.join(missing)}")
+    for name, dims in _DIMS.items():
+        if ds[name].dims != dims:
+            raise TrajectoryError(f"{where}: {name} has dims {ds[name].dims}, expected {dims}")
+    absent = [k for k in REQUIRED_ATTRS if k not in ds.attrs]
+    if absent:
+        raise TrajectoryError(f"{where}: missing required attributes {', '.join(absent)}")
+    try:
+        _check_status(str(ds.attrs["status"]))
+    except ValueError as exc:
+        raise TrajectoryError(f"{where}: {exc}") from None
+
+
+def write_trajectory(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
+    """Write ``ds`` atomically to ``path`` and return the path.
+
+    The data go to a temporary ``*.nc.tmp`` file in the target directory, which is fsynced and then
+    renamed over the target; on any error the temporary file is removed and the error re-raised.
+    Parent directories are created.
+    """
+    target = Path(path)
+    _check_dataset(ds, f"cannot write {target}")
+    target.parent.mkdir(parents=True, exist_ok=True)
+    # O_EXCL with mode 0o666 gives a fresh file whose permissions honour the umask.
+    tmp = target.parent / f".{target.name}.{uuid.uuid4().hex}.nc.tmp"
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
+    try:
+        ds.to_netcdf(tmp, engine="h5netcdf")
+        with open(tmp, "r+b") as fh:
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    _fsync_directory(target.parent)
+    return target
+
+
+def _fsync_directory(directory: Path) -> None:
+    """Best effort: make the rename durable (not possible on every platform)."""
+    try:
+        fd = os.open(directory, os.O_RDONLY)
+    except OSError:
+        return
+    try:
+        os.fsync(fd)
+    except OSError:
+        pass
+    finally:
+        os.close(fd)
+
+
+def read_trajectory(path: str | os.PathLike[str]) -> xr.Dataset:
+    """Read a trajectory fully into memory (the file is closed on return).
+
+    Raises :class:`TrajectoryError` with a one-line message if the file is missing, truncated or
+    corrupt, or lacks required variables or attributes.
+    """
+    source = Path(path)
+    if not source.exists():
+        raise TrajectoryError(f"trajectory file not found: {source}")
+    if not source.is_file():
+        raise TrajectoryError(f"trajectory path is not a regular file: {source}")
+    try:
+        ds = xr.load_dataset(source, engine="h5netcdf")
+    except Exception as exc:
+        raise TrajectoryError(
+            f"cannot read trajectory {source} (truncated or corrupt?): {_one_line(exc)}"
+        ) from None
+    _check_dataset(ds, f"invalid trajectory {source}")
+    return ds
+
+
+def is_complete(path: str | os.PathLike[str]) -> bool:
+    """True only if ``path`` reads as a valid trajectory whose status is ``"complete"``."""
+    try:
+        return read_trajectory(path).attrs["status"] == "complete"
+    except TrajectoryError:
+        return False
