@@ -23,11 +23,18 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
-from typing import Any, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 import tomli_w
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationError,
+    model_validator,
+)
 
 from . import parameters as par
 from .errors import ConfigError
@@ -35,13 +42,24 @@ from .errors import ConfigError
 _STRICT = ConfigDict(extra="forbid", allow_inf_nan=False, frozen=True)
 
 
+def _number(value: Any) -> Any:
+    """Refuse what lax coercion would turn into a number: strings ("0.1") and booleans."""
+    if isinstance(value, str | bool):
+        raise ValueError(f"expected a number, not a {type(value).__name__}")
+    return value
+
+
+Float = Annotated[float, BeforeValidator(_number)]
+Int = Annotated[int, BeforeValidator(_number)]
+
+
 class FourierMode(BaseModel):
     """One term ``amplitude * cos(mode * theta0 + phase)`` of a field of the material label."""
 
     model_config = _STRICT
-    mode: int = Field(ge=1, le=512)
-    amplitude: float
-    phase: float = 0.0
+    mode: Int = Field(ge=1, le=512)
+    amplitude: Float
+    phase: Float = 0.0
 
 
 def _evaluate(modes: tuple[FourierMode, ...], theta0: np.ndarray) -> np.ndarray:
@@ -55,7 +73,7 @@ class SpontaneousCurvature(BaseModel):
     """a*H~(theta0) = mean + sum of modes (label ``eq: achi``)."""
 
     model_config = _STRICT
-    mean: float = 0.0
+    mean: Float = 0.0
     modes: tuple[FourierMode, ...] = ()
 
     def evaluate(self, theta0: np.ndarray) -> np.ndarray:
@@ -95,9 +113,9 @@ class Physics(BaseModel):
     """Dimensionless physical parameters (DESIGN.md): lengths by a = L/(2 pi)."""
 
     model_config = _STRICT
-    reduced_area: float = Field(gt=0.0, le=1.0)
-    viscosity_ratio: float = Field(default=1.0, gt=0.0)
-    capillary: float = Field(gt=0.0)
+    reduced_area: Float = Field(gt=0.0, le=1.0)
+    viscosity_ratio: Float = Field(default=1.0, gt=0.0)
+    capillary: Float = Field(gt=0.0)
     flow: Literal["shear", "extensional", "poiseuille"] = "shear"
 
 
@@ -109,7 +127,7 @@ class Initial(BaseModel):
     """
 
     model_config = _STRICT
-    inclination: float = math.pi / 4
+    inclination: Float = math.pi / 4
     shape: tuple[FourierMode, ...] = ()
 
 
@@ -117,14 +135,14 @@ class Numerics(BaseModel):
     """Discretisation. ``dt`` is the step (bim) or output spacing (theory), in strain units."""
 
     model_config = _STRICT
-    t_end: float = Field(default=10.0, gt=0.0)
-    dt: float = Field(default=0.01, gt=0.0)
-    points: int = Field(default=64, ge=8, le=8192)
-    modes: int | None = Field(default=None, ge=2, le=256)
+    t_end: Float = Field(default=10.0, gt=0.0)
+    dt: Float = Field(default=0.01, gt=0.0)
+    points: Int = Field(default=64, ge=8, le=8192)
+    modes: Int | None = Field(default=None, ge=2, le=256)
     closure: Literal["area", "paper"] = "area"
     advection: Literal["mean", "full"] = "mean"
     order: Literal[1, 2] = 2
-    rtol: float = Field(default=1e-10, gt=0.0, lt=1e-2)
+    rtol: Float = Field(default=1e-10, gt=0.0, lt=1e-2)
 
     @model_validator(mode="after")
     def _steps(self) -> Numerics:
@@ -137,22 +155,22 @@ class Numerics(BaseModel):
 
 class Output(BaseModel):
     model_config = _STRICT
-    save_every: int = Field(default=1, ge=1)
+    save_every: Int = Field(default=1, ge=1)
 
 
 class Paper(BaseModel):
     """The paper's own parameter set, expanded into the canonical form (never stored)."""
 
     model_config = _STRICT
-    eps: float = Field(gt=0.0, lt=0.8)
-    Q: float = Field(default=3.0, gt=0.0)
-    C: float = Field(gt=0.0)
-    lambda_: float = Field(default=1.0, gt=0.0, alias="lambda")
-    kappa_bar: float | None = None
-    kappa_bar_over_C: float | None = None
-    zeta_bar: float = 0.0
-    H0: float = 0.0
-    M: int = Field(default=2, ge=1, le=512)
+    eps: Float = Field(gt=0.0, lt=0.8)
+    Q: Float = Field(default=3.0, gt=0.0)
+    C: Float = Field(gt=0.0)
+    lambda_: Float = Field(default=1.0, gt=0.0, alias="lambda")
+    kappa_bar: Float | None = None
+    kappa_bar_over_C: Float | None = None
+    zeta_bar: Float = 0.0
+    H0: Float = 0.0
+    M: Int = Field(default=2, ge=1, le=512)
 
     @model_validator(mode="after")
     def _kappa(self) -> Paper:
@@ -214,7 +232,10 @@ class Config(BaseModel):
         clash = [k for k in ("physics", "membrane") if k in data]
         if clash:
             raise ValueError(f"give either [paper] or [{clash[0]}], not both")
-        paper = Paper.model_validate(data.pop("paper"))
+        try:
+            paper = Paper.model_validate(data.pop("paper"))
+        except ValidationError as err:  # locate the error inside the [paper] table
+            raise ValueError(_format_error(err, ("paper",))) from None
         data.update(paper.canonical())
         return data
 
@@ -257,9 +278,9 @@ class Config(BaseModel):
         return parse_config(data)
 
 
-def _format_error(err: ValidationError) -> str:
+def _format_error(err: ValidationError, prefix: tuple[str, ...] = ()) -> str:
     first = err.errors()[0]
-    loc = ".".join(str(p) for p in first["loc"])
+    loc = ".".join(str(p) for p in (*prefix, *first["loc"]))
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         msg = "unknown key"

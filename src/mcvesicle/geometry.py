@@ -242,7 +242,7 @@ def interpolate_periodic(f: ArrayLike, alpha: ArrayLike) -> Array:
         c[..., n // 2] *= 0.5  # split the Nyquist mode symmetrically so the result is real
         k = np.append(k, n // 2)
         c = np.append(c, c[..., n // 2 : n // 2 + 1], axis=-1)
-    return np.real(np.exp(1j * np.outer(np.asarray(alpha, dtype=float), k)) @ c.T).T
+    return np.real(c @ np.exp(1j * np.outer(k, np.asarray(alpha, dtype=float))))
 
 
 def shape_with_reduced_area(

@@ -1,0 +1,141 @@
+"""Elastic membrane forces with variable bending stiffness and spontaneous curvature.
+
+The force per unit length that the membrane exerts on the surrounding fluid is the paper's
+label ``eq:elastictraction``, made dimensionless with stresses mu_out * shear_rate and
+lengths a, so that the bending part carries 1/Ca:
+
+    f = (1/Ca) [ (b (H - h))_ss n + H (b (H - h))_s s ] + [ -sigma H n + sigma_s s ],
+
+with b = B/<B>, h = a H~, and sigma the tension (units mu_out a shear_rate), which is the
+Lagrange multiplier of local inextensibility s . du/ds = 0. The tension part is
+d(sigma s)/ds. (The Helfrich form adds b (H - h)^2 / 2 to sigma; the dynamics are the same,
+only the reported tension shifts.)
+
+For semi-implicit time stepping the bending force is split into a part linear in the new
+positions X, with the arclength derivative frozen at the geometry X* (d/ds = |X*_a|^-1 d/da),
+and an explicit remainder:
+
+    f_b(X) = -(1/Ca) D_ss(b D_ss X) + (1/Ca) [ -(b h)_ss n* - H* (b h)_s s* ].
+
+Since X_ss = -H n, one finds -D_ss(b X_ss) = (bH)_ss n + H (bH)_s s + [-T H n + T_s s] with
+T = b H^2: the linear part is the paper's bending force plus a tension-like term. The
+Lagrange multiplier absorbs it, so the dynamics are the paper's and the paper's tension is
+sigma + b H^2 / Ca (:attr:`MembraneOperators.tension_shift`). The linear part is symmetric
+negative semi-definite, which keeps the implicit step stable (Veerapaneni et al. 2009 use
+the same -X_ssss form for uniform membranes). All arrays may carry a leading batch axis
+(..., N); densities use the stacked layout [q_x; q_y].
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import lru_cache
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .geometry import Curve, fourier_derivative
+
+Array = NDArray[np.float64]
+
+
+@lru_cache(maxsize=32)
+def differentiation_matrix(n: int) -> Array:
+    """Spectral d/dalpha on N equispaced points (Nyquist mode dropped), an N x N circulant.
+
+    D_ij = (1/2) (-1)^(i-j) cot((i-j) pi / N) for even N, zero on the diagonal.
+    """
+    if n % 2:
+        raise ValueError("the differentiation matrix needs an even number of points")
+    k = np.arange(n)
+    col = np.zeros(n)
+    col[1:] = 0.5 * (-1.0) ** k[1:] / np.tan(np.pi * k[1:] / n)
+    d = col[(k[:, None] - k[None, :]) % n]
+    d.setflags(write=False)
+    return d
+
+
+def _diag_left(v: Array, m: Array) -> Array:
+    """diag(v) @ m for batched v (..., N) and m (..., N, M)."""
+    return v[..., :, None] * m
+
+
+def _diag_right(m: Array, v: Array) -> Array:
+    """m @ diag(v) for batched m (..., M, N) and v (..., N)."""
+    return m * v[..., None, :]
+
+
+@dataclass(frozen=True)
+class MembraneOperators:
+    """Linear operators of the membrane on a frozen geometry (see module docstring).
+
+    ``bending @ X + bending_rhs`` is the bending force (..., 2N) up to a tension-like term;
+    ``tension @ sigma`` is the tension force d(sigma s*)/ds; ``stretch @ X`` is
+    s* . dX/dalpha, the local length element of X; the paper's tension is
+    sigma + ``tension_shift``.
+    """
+
+    bending: Array  # (..., 2N, 2N)
+    bending_rhs: Array  # (..., 2N)
+    tension: Array  # (..., 2N, N)
+    stretch: Array  # (..., N, 2N)
+    tension_shift: Array  # (..., N)
+
+
+def membrane_operators(
+    curve: Curve, b: ArrayLike, h: ArrayLike, capillary: ArrayLike
+) -> MembraneOperators:
+    """Assemble the frozen-geometry operators at the curve X* (batched)."""
+    n = curve.n_points
+    b = np.broadcast_to(np.asarray(b, dtype=float), curve.x.shape)
+    h = np.broadcast_to(np.asarray(h, dtype=float), curve.x.shape)
+    inv_ca = 1.0 / np.asarray(capillary, dtype=float)[..., None]
+    da = np.broadcast_to(differentiation_matrix(n), (*curve.x.shape, n))
+    ds = _diag_left(1.0 / curve.speed, da)
+    dss = ds @ ds
+    block = -(dss @ _diag_left(b, dss)) * inv_ca[..., None]
+    zero = np.zeros_like(block)
+    bending = np.concatenate(
+        [np.concatenate([block, zero], axis=-1), np.concatenate([zero, block], axis=-1)],
+        axis=-2,
+    )
+    bh = b * h
+    bh_s = (ds @ bh[..., None])[..., 0]
+    bh_ss = (ds @ bh_s[..., None])[..., 0]
+    tx, ty = curve.tangent
+    nx, ny = curve.normal
+    fn0, ft0 = -bh_ss, -curve.curvature * bh_s
+    bending_rhs = np.concatenate([nx * fn0 + tx * ft0, ny * fn0 + ty * ft0], axis=-1) * inv_ca
+    tension = np.concatenate([ds * tx[..., None, :], ds * ty[..., None, :]], axis=-2)
+    stretch = np.concatenate([_diag_left(tx, da), _diag_left(ty, da)], axis=-1)
+    shift = b * curve.curvature**2 * inv_ca
+    return MembraneOperators(bending, bending_rhs, tension, stretch, shift)
+
+
+def elastic_force(
+    curve: Curve, b: ArrayLike, h: ArrayLike, sigma: ArrayLike, capillary: ArrayLike
+) -> Array:
+    """The force (..., 2N) of ``eq:elastictraction`` evaluated directly with FFT derivatives."""
+    b = np.asarray(b, dtype=float)
+    h = np.asarray(h, dtype=float)
+    sigma = np.broadcast_to(np.asarray(sigma, dtype=float), curve.x.shape)
+    inv_ca = 1.0 / np.asarray(capillary, dtype=float)[..., None]
+
+    def d_s(f: Array) -> Array:
+        return fourier_derivative(f) / curve.speed
+
+    w = b * (curve.curvature - h)
+    w_s = d_s(w)
+    fn = inv_ca * d_s(w_s) - sigma * curve.curvature
+    ft = inv_ca * curve.curvature * w_s + d_s(sigma)
+    tx, ty = curve.tangent
+    nx, ny = curve.normal
+    return np.concatenate([fn * nx + ft * tx, fn * ny + ft * ty], axis=-1)
+
+
+def bending_energy(curve: Curve, b: ArrayLike, h: ArrayLike) -> Array:
+    """E = (1/2) int b (H - h)^2 ds, in units of <B>/a."""
+    b = np.asarray(b, dtype=float)
+    h = np.asarray(h, dtype=float)
+    integrand = 0.5 * b * (curve.curvature - h) ** 2 * curve.speed
+    return integrand.sum(axis=-1) * (2.0 * np.pi / curve.n_points)

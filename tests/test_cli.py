@@ -1,0 +1,244 @@
+"""Command line: outputs that read back, and user errors as one line with exit status 2."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mcvesicle.cli import app
+from mcvesicle.config import load_config, parse_config
+from mcvesicle.io import read_trajectory
+
+runner = CliRunner()  # keeps stdout and stderr apart (typer >= 0.15)
+
+THEORY_TOML = """\
+engine = "theory"
+[physics]
+reduced_area = 0.99865
+viscosity_ratio = 1.0
+capillary = 0.01
+[membrane]
+bending = [{mode = 2, amplitude = 0.008, phase = 0.0}]
+[numerics]
+t_end = 1.0
+dt = 0.01
+"""
+REDUCED_AREA = 0.99865
+
+PAPER_TOML = """\
+[paper]
+eps = 0.01
+Q = 3.0
+C = 1.0
+lambda = 1.0
+kappa_bar = 0.8
+[numerics]
+t_end = 1.0
+dt = 0.01
+"""
+
+# Each bad file is THEORY_TOML with one line replaced (or a file that does not parse).
+BAD_EDITS = {
+    "reduced_area_zero": ("reduced_area = 0.99865", "reduced_area = 0.0"),
+    "reduced_area_nan": ("reduced_area = 0.99865", "reduced_area = nan"),
+    "capillary_inf": ("capillary = 0.01", "capillary = inf"),
+    "viscosity_negative": ("viscosity_ratio = 1.0", "viscosity_ratio = -1.0"),
+    "bending_negative": ("amplitude = 0.008", "amplitude = 1.2"),
+    "unknown_key": ("dt = 0.01", "dt = 0.01\nsteps = 4"),
+    "dt_exceeds_t_end": ("dt = 0.01", "dt = 2.0"),
+    "points_odd": ("dt = 0.01", "dt = 0.01\npoints = 63"),
+    "string_for_float": ("capillary = 0.01", 'capillary = "0.01"'),
+    "extensional_theory": ("capillary = 0.01", 'capillary = 0.01\nflow = "extensional"'),
+    "malformed": ("[numerics]", "[numerics"),
+}
+
+
+def write(path: Path, text: str) -> Path:
+    path.write_text(text, encoding="utf-8")
+    return path
+
+
+def assert_user_error(exit_code: int, stdout: str, stderr: str, *needles: str) -> None:
+    """Exit status 2, nothing on stdout, exactly one stderr line 'error: ...', no traceback."""
+    assert exit_code == 2, (exit_code, stdout, stderr)
+    assert stdout == ""
+    lines = stderr.splitlines()
+    assert len(lines) == 1, stderr
+    assert lines[0].startswith("error: ")
+    assert "Traceback" not in stderr
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+
+
+@pytest.fixture(scope="module")
+def trajectory(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A short theory run written by ``mcvesicle simulate``."""
+    folder = tmp_path_factory.mktemp("run")
+    config = write(folder / "theory.toml", THEORY_TOML)
+    out = folder / "theory.nc"
+    result = runner.invoke(app, ["simulate", str(config), "--out", str(out), "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    return out
+
+
+def test_simulate_writes_a_complete_readable_trajectory(trajectory: Path, tmp_path: Path) -> None:
+    ds = read_trajectory(trajectory)
+    assert ds.attrs["status"] == "complete"
+    assert ds.attrs["engine"] == "theory"
+    assert np.max(np.abs(ds["reduced_area"].values - REDUCED_AREA)) <= 1e-9
+    # Output every dt = 0.01 from 0 to t_end = 1 (strain units).
+    time = ds["time"].values
+    assert time.size == 101
+    assert np.max(np.abs(time - np.linspace(0.0, 1.0, 101))) <= 1e-12
+    # The stored configuration is the canonical form of the input file.
+    config = write(tmp_path / "theory.toml", THEORY_TOML)
+    assert parse_config(tomllib.loads(ds.attrs["config"])) == load_config(config)
+    # Length 2 pi (lengths by a = L / (2 pi)).
+    assert np.max(np.abs(ds["length"].values - 2 * np.pi)) <= 1e-9
+
+
+def test_config_expand_prints_canonical_toml(tmp_path: Path) -> None:
+    path = write(tmp_path / "paper.toml", PAPER_TOML)
+    result = runner.invoke(app, ["config", "expand", str(path)])
+    assert result.exit_code == 0, result.stderr
+    data = tomllib.loads(result.stdout)
+    assert "paper" not in data
+    config = parse_config(data)
+    assert config == load_config(path)
+    assert config.physics.reduced_area == pytest.approx(1 - 1.5 * (0.01 * 3.0) ** 2, rel=1e-15)
+    assert config.physics.capillary == pytest.approx(0.01, rel=1e-15)
+    assert config.membrane.bending[0].amplitude == pytest.approx(0.008, rel=1e-15)
+    # Expanding the expansion changes nothing.
+    again = runner.invoke(app, ["config", "expand", str(write(tmp_path / "c.toml", result.stdout))])
+    assert again.exit_code == 0 and again.stdout == result.stdout
+
+
+@pytest.mark.parametrize("case", sorted(BAD_EDITS))
+def test_bad_config_is_one_error_line_and_no_file(case: str, tmp_path: Path) -> None:
+    old, new = BAD_EDITS[case]
+    assert old in THEORY_TOML
+    path = write(tmp_path / "bad.toml", THEORY_TOML.replace(old, new))
+    out = tmp_path / "out.nc"
+    result = runner.invoke(app, ["simulate", str(path), "--out", str(out)])
+    assert_user_error(result.exit_code, result.stdout, result.stderr)
+    assert not out.exists()
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.toml"]  # no stray temp files
+    # config expand reports the same single line.
+    expand = runner.invoke(app, ["config", "expand", str(path)])
+    assert_user_error(expand.exit_code, expand.stdout, expand.stderr)
+    assert expand.stderr == result.stderr
+
+
+def test_bad_config_messages_name_the_field(tmp_path: Path) -> None:
+    cases = {
+        "reduced_area_nan": ("physics.reduced_area", "finite"),
+        "unknown_key": ("numerics.steps", "unknown key"),
+        "string_for_float": ("physics.capillary", "number"),
+        "malformed": ("bad.toml", "malformed TOML"),
+    }
+    for case, needles in cases.items():
+        old, new = BAD_EDITS[case]
+        path = write(tmp_path / "bad.toml", THEORY_TOML.replace(old, new))
+        result = runner.invoke(app, ["simulate", str(path), "-o", str(tmp_path / "o.nc")])
+        assert_user_error(result.exit_code, result.stdout, result.stderr, *needles)
+
+
+def test_missing_config_file(tmp_path: Path) -> None:
+    out = tmp_path / "out.nc"
+    result = runner.invoke(app, ["simulate", str(tmp_path / "nope.toml"), "--out", str(out)])
+    assert_user_error(result.exit_code, result.stdout, result.stderr, "nope.toml", "no such")
+    assert not out.exists()
+
+
+def test_out_with_wrong_suffix(tmp_path: Path) -> None:
+    config = write(tmp_path / "theory.toml", THEORY_TOML)
+    out = tmp_path / "run.txt"
+    result = runner.invoke(app, ["simulate", str(config), "--out", str(out)])
+    assert_user_error(result.exit_code, result.stdout, result.stderr, "--out", ".nc")
+    assert not out.exists()
+
+
+def test_simulate_bim_is_unavailable(tmp_path: Path) -> None:
+    config = write(tmp_path / "bim.toml", THEORY_TOML.replace('"theory"', '"bim"'))
+    out = tmp_path / "bim.nc"
+    result = runner.invoke(app, ["simulate", str(config), "--out", str(out)])
+    assert_user_error(result.exit_code, result.stdout, result.stderr, "'bim'", "not available")
+    assert not out.exists()
+
+
+def test_theory_command_runs_a_bim_config(tmp_path: Path) -> None:
+    config = write(tmp_path / "bim.toml", THEORY_TOML.replace('"theory"', '"bim"'))
+    out = tmp_path / "theory.nc"
+    result = runner.invoke(app, ["theory", str(config), "--out", str(out), "-q"])
+    assert result.exit_code == 0, result.stderr
+    ds = read_trajectory(out)
+    assert ds.attrs["status"] == "complete" and ds.attrs["engine"] == "theory"
+    assert tomllib.loads(ds.attrs["config"])["engine"] == "theory"
+    assert np.max(np.abs(ds["reduced_area"].values - REDUCED_AREA)) <= 1e-9
+
+
+PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
+
+
+@pytest.mark.parametrize("kind", ["angle", "snapshots"])
+def test_plot_writes_png(trajectory: Path, tmp_path: Path, kind: str) -> None:
+    out = tmp_path / "figures" / f"{kind}.png"
+    result = runner.invoke(app, ["plot", str(trajectory), "--out", str(out), "--kind", kind])
+    assert result.exit_code == 0, result.stderr
+    data = out.read_bytes()
+    assert data[:8] == PNG_SIGNATURE
+    assert len(data) > 1000  # more than an empty header
+    assert result.stderr.strip() == str(out)
+
+
+def test_plot_user_errors(trajectory: Path, tmp_path: Path) -> None:
+    bad_suffix = runner.invoke(app, ["plot", str(trajectory), "--out", str(tmp_path / "a.jpg")])
+    assert_user_error(bad_suffix.exit_code, bad_suffix.stdout, bad_suffix.stderr, "--out")
+    bad_kind = runner.invoke(
+        app, ["plot", str(trajectory), "-o", str(tmp_path / "a.png"), "--kind", "pie"]
+    )
+    assert_user_error(bad_kind.exit_code, bad_kind.stdout, bad_kind.stderr, "--kind", "pie")
+    missing = runner.invoke(app, ["plot", str(tmp_path / "none.nc"), "-o", str(tmp_path / "b.png")])
+    assert_user_error(missing.exit_code, missing.stdout, missing.stderr, "none.nc")
+    assert not any(p.suffix in (".png", ".jpg") for p in tmp_path.iterdir())
+
+
+# --------------------------------------------------------------------------------------------
+# A real process: `python -m mcvesicle`, with real stderr
+# --------------------------------------------------------------------------------------------
+def run_cli(*args: str, cwd: Path) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "mcvesicle", *args],
+        cwd=cwd,
+        capture_output=True,
+        text=True,
+        timeout=120,
+        check=False,
+    )
+
+
+def test_process_bad_config(tmp_path: Path) -> None:
+    old, new = BAD_EDITS["reduced_area_nan"]
+    write(tmp_path / "bad.toml", THEORY_TOML.replace(old, new))
+    proc = run_cli("simulate", "bad.toml", "--out", "out.nc", cwd=tmp_path)
+    assert_user_error(
+        proc.returncode, proc.stdout, proc.stderr, "physics.reduced_area", "finite number"
+    )
+    assert not (tmp_path / "out.nc").exists()
+
+
+def test_process_version_and_expand(tmp_path: Path) -> None:
+    from mcvesicle import __version__
+
+    proc = run_cli("--version", cwd=tmp_path)
+    assert proc.returncode == 0 and proc.stdout.strip() == f"mcvesicle {__version__}"
+    write(tmp_path / "paper.toml", PAPER_TOML)
+    proc = run_cli("config", "expand", "paper.toml", cwd=tmp_path)
+    assert proc.returncode == 0, proc.stderr
+    assert parse_config(tomllib.loads(proc.stdout)) == load_config(tmp_path / "paper.toml")
