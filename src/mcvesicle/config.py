@@ -117,18 +117,24 @@ class Physics(BaseModel):
     viscosity_ratio: Float = Field(default=1.0, gt=0.0)
     capillary: Float = Field(gt=0.0)
     flow: Literal["shear", "extensional", "poiseuille"] = "shear"
+    channel_width: Float = Field(default=5.0, gt=0.0)  # Poiseuille half-width, in units of a
 
 
 class Initial(BaseModel):
-    """Initial shape: mode 2 at ``inclination`` plus optional ``shape`` modes (relative weights).
+    """Initial shape, with its reduced area fixed exactly by ``physics.reduced_area``.
 
-    r(theta)/a = 1 + s*(cos(2(theta - inclination)) + sum w_n cos(n theta + phase_n)), with
-    the overall amplitude s fixed by ``physics.reduced_area``.
+    ``kind = "modes"``: r(theta)/a = 1 + s*(cos(2(theta - inclination)) + sum w_n
+    cos(n theta + phase_n)) with relative weights w_n (``shape``) and amplitude s found by
+    root finding. ``kind = "ellipse"``: an ellipse with its long axis at ``inclination``
+    (boundary-integral engine only; smoother than "modes" at small reduced area).
+    ``center`` places the centroid (it matters in Poiseuille flow).
     """
 
     model_config = _STRICT
+    kind: Literal["modes", "ellipse"] = "modes"
     inclination: Float = math.pi / 4
     shape: tuple[FourierMode, ...] = ()
+    center: tuple[Float, Float] = (0.0, 0.0)
 
 
 class Numerics(BaseModel):
@@ -143,6 +149,12 @@ class Numerics(BaseModel):
     advection: Literal["mean", "full"] = "mean"
     order: Literal[1, 2] = 2
     rtol: Float = Field(default=1e-10, gt=0.0, lt=1e-2)
+    spacing: Literal["arclength", "parameter"] = "arclength"
+    startup: Int = Field(default=8, ge=0, le=30)
+    filter: bool = True
+    area_tol: Float = Field(default=1e-2, gt=0.0)
+    length_tol: Float = Field(default=1e-2, gt=0.0)
+    checkpoint_every: Int = Field(default=500, ge=1)
 
     @model_validator(mode="after")
     def _steps(self) -> Numerics:
@@ -241,7 +253,22 @@ class Config(BaseModel):
 
     @model_validator(mode="after")
     def _engine_specific(self) -> Config:
+        if self.engine == "bim":
+            if self.physics.reduced_area >= 1.0:
+                raise ValueError(
+                    "physics.reduced_area: the boundary-integral engine needs a value below 1 "
+                    "(an exact circle is degenerate: tension cannot stop a mode-2 deformation "
+                    "at zero excess length)"
+                )
+            top = max([self.membrane.max_mode] + [m.mode for m in self.initial.shape] + [2])
+            if 2 * top + 2 > self.numerics.points:
+                raise ValueError(
+                    f"numerics.points ({self.numerics.points}) cannot resolve mode {top}: "
+                    f"need at least {2 * top + 2}"
+                )
         if self.engine == "theory":
+            if self.initial.kind != "modes":
+                raise ValueError("initial.kind: the theory engine supports only 'modes'")
             if self.physics.flow != "shear":
                 raise ValueError("physics.flow: the theory engine supports only 'shear'")
             if self.physics.reduced_area >= 1.0:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable
+from pathlib import Path
 
 import xarray as xr
 
@@ -16,12 +17,23 @@ class EngineUnavailable(McvesicleError):
     """The configured engine is not part of this version."""
 
 
-def run(config: Config, progress: Progress | None = None) -> xr.Dataset:
-    """Simulate ``config`` with the engine it names and return its Trajectory dataset."""
+def run(
+    config: Config,
+    progress: Progress | None = None,
+    checkpoint: Path | None = None,
+    resume: bool = False,
+) -> xr.Dataset:
+    """Simulate ``config`` with the engine it names and return its Trajectory dataset.
+
+    ``checkpoint`` (boundary-integral engine) is a file the run saves its state to as it
+    goes; with ``resume`` a run continues from it.
+    """
     if config.engine == "theory":
         from .engines.theory import run_theory
 
         return run_theory(config, progress=progress)
-    raise EngineUnavailable(
-        f"engine: '{config.engine}' is not available in this version (available: 'theory')"
-    )
+    if config.engine == "bim":
+        from .engines.bim.run import run_bim
+
+        return run_bim(config, progress=progress, checkpoint=checkpoint, resume=resume)
+    raise EngineUnavailable(f"engine: '{config.engine}' is not available in this version")

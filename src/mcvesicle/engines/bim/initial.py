@@ -1,0 +1,69 @@
+"""Initial material points of a vesicle: exact reduced area, length 2 pi, material labels."""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import brentq
+
+from ...config import Config
+from ...geometry import (
+    Curve,
+    interpolate_periodic,
+    resample_equal_arclength,
+    shape_with_reduced_area,
+)
+
+Array = NDArray[np.float64]
+_FINE = 1024  # the shape is built on this many points, then sampled
+
+
+def _ellipse(reduced_area: float, inclination: float) -> tuple[Array, Array]:
+    t = 2.0 * np.pi * np.arange(_FINE) / _FINE
+
+    def excess(aspect: float) -> float:
+        return float(Curve.from_points(np.cos(t), aspect * np.sin(t)).reduced_area) - reduced_area
+
+    aspect = 1.0 if reduced_area >= 1.0 else brentq(excess, 1e-4, 1.0, xtol=1e-15, rtol=1e-15)
+    x0, y0 = np.cos(t), aspect * np.sin(t)
+    c, s = np.cos(inclination), np.sin(inclination)
+    return c * x0 - s * y0, s * x0 + c * y0
+
+
+def _modes(config: Config) -> tuple[Array, Array]:
+    phi0 = config.initial.inclination
+    direction: dict[int, tuple[float, float]] = {2: (np.cos(2 * phi0), np.sin(2 * phi0))}
+    for m in config.initial.shape:
+        p, q = direction.get(m.mode, (0.0, 0.0))
+        direction[m.mode] = (p + m.amplitude * np.cos(m.phase), q - m.amplitude * np.sin(m.phase))
+    x, y, _ = shape_with_reduced_area(config.physics.reduced_area, direction, _FINE)
+    return x, y
+
+
+def initial_points(config: Config) -> tuple[Array, Array, Array]:
+    """(x, y, label) of the N material points.
+
+    Points are equispaced in arclength (``numerics.spacing = "arclength"``) or in the shape's
+    own parameter (polar angle for "modes", ellipse angle for "ellipse"). The material label
+    of a point is its polar angle about the centroid at t = 0 (the paper's theta in
+    B(s(theta))/<B> = 1 + eps kappa(theta)); the curve has length 2 pi and the configured
+    reduced area, exactly up to rounding, and its centroid at ``initial.center``.
+    """
+    n = config.numerics.points
+    if config.initial.kind == "ellipse":
+        x, y = _ellipse(config.physics.reduced_area, config.initial.inclination)
+    else:
+        x, y = _modes(config)
+    fine = Curve.from_points(x, y)
+    if config.numerics.spacing == "arclength":
+        alpha = resample_equal_arclength(fine, n)
+    else:
+        alpha = 2.0 * np.pi * np.arange(n) / n
+    xs, ys = interpolate_periodic(x, alpha), interpolate_periodic(y, alpha)
+    curve = Curve.from_points(xs, ys)
+    scale = 2.0 * np.pi / float(curve.length)
+    cx, cy = curve.centroid
+    xs, ys = scale * (xs - cx), scale * (ys - cy)
+    label = np.unwrap(np.arctan2(ys, xs))
+    label -= 2.0 * np.pi * np.floor(label[0] / (2.0 * np.pi) + 0.5)
+    return xs + config.initial.center[0], ys + config.initial.center[1], label

@@ -1,0 +1,264 @@
+"""Run the boundary-integral engine: one vesicle or an ensemble advanced together.
+
+The loop takes geometrically growing start-up steps over [0, dt] (so that the fast initial
+relaxation is resolved), then constant steps dt with the configured scheme. After every
+step a monitor checks the area and length against their initial values; a non-finite
+value or a drift past ``numerics.area_tol`` / ``length_tol`` stops that vesicle with
+status ``failed: <reason>``, and everything computed before is kept. A checkpoint file
+holding the whole state (history, step, saved frames) is written atomically every
+``numerics.checkpoint_every`` steps, so that a killed run resumes and ends bitwise as an
+uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+
+from ...config import Config
+from ...errors import DegenerateShapeError
+from ...geometry import Curve, unwrap_inclination
+from ...io import make_trajectory
+from .initial import initial_points
+from .solver import Physics, apply_filter, curve_of, hou_li_filter, step
+from .timestepping import SBDF1, scheme_for, startup_steps
+
+Array = NDArray[np.float64]
+Progress = Callable[[float], None]
+
+#: Configuration fields that must agree across an ensemble (one batched step for all).
+SHARED_NUMERICS = ("points", "dt", "t_end", "order", "startup", "filter", "checkpoint_every")
+
+
+@dataclass
+class _Frames:
+    """Saved states: time, positions, tension, and which vesicles are still running."""
+
+    time: list[float] = field(default_factory=list)
+    positions: list[Array] = field(default_factory=list)  # (K, 2N) each
+    tension: list[Array] = field(default_factory=list)  # (K, N) each
+
+    def add(self, t: float, x: Array, sigma: Array) -> None:
+        self.time.append(t)
+        self.positions.append(x.copy())
+        self.tension.append(sigma.copy())
+
+
+def _material(config: Config, label: Array, points: Curve) -> tuple[Array, Array]:
+    """b = B/<B> (normalised by its perimeter average) and a H~ at the material labels."""
+    b = config.membrane.bending_stiffness(label)
+    b = b / (float(np.sum(b * points.speed)) / float(np.sum(points.speed)))
+    h = config.membrane.spontaneous_curvature.evaluate(label)
+    return b, h
+
+
+def _check_ensemble(configs: Sequence[Config]) -> None:
+    first = configs[0].numerics
+    for c in configs[1:]:
+        for name in SHARED_NUMERICS:
+            if getattr(c.numerics, name) != getattr(first, name):
+                raise ValueError(f"ensemble members differ in numerics.{name}")
+        if c.physics.flow != configs[0].physics.flow or c.output != configs[0].output:
+            raise ValueError("ensemble members differ in physics.flow or [output]")
+
+
+def run_bim_ensemble(
+    configs: Sequence[Config],
+    progress: Progress | None = None,
+    checkpoint: Path | None = None,
+    resume: bool = False,
+) -> list[xr.Dataset]:
+    """Advance K vesicles with the same discretisation in one batched step each."""
+    _check_ensemble(configs)
+    num = configs[0].numerics
+    k, n, dt = len(configs), num.points, num.dt
+    pts = [initial_points(c) for c in configs]
+    x0 = np.stack([np.concatenate([p[0], p[1]]) for p in pts])
+    labels = np.stack([p[2] for p in pts])
+    curve0 = curve_of(x0)
+    mats = [_material(c, labels[i], Curve.from_points(pts[i][0], pts[i][1]))
+            for i, c in enumerate(configs)]
+    physics = Physics(
+        viscosity_ratio=np.array([c.physics.viscosity_ratio for c in configs]),
+        capillary=np.array([c.physics.capillary for c in configs]),
+        bending=np.stack([m[0] for m in mats]),
+        curvature=np.stack([m[1] for m in mats]),
+        stretch0=curve0.speed,
+        flow=configs[0].physics.flow,
+        width=configs[0].physics.channel_width,
+    )
+    area0, length0 = curve0.area, curve0.length
+    weights = hou_li_filter(n) if num.filter else None
+    scheme = scheme_for(num.order)
+    n_steps = int(round(num.t_end / dt))
+    save_every = configs[0].output.save_every
+
+    # State: history [X^n, X^(n-1)], previous step size, step index, status per vesicle.
+    state = {"history": [x0, x0], "h_prev": 0.0, "step": 0, "status": ["complete"] * k,
+             "stopped": [-1] * k, "frames": _Frames()}
+    if resume and checkpoint is not None and checkpoint.is_file():
+        state = _load_checkpoint(checkpoint, k, n)
+    else:
+        state["frames"].add(0.0, x0, np.full((k, n), np.nan))  # no tension before a step
+    frames: _Frames = state["frames"]
+    history: list[Array] = state["history"]
+    status: list[str] = state["status"]
+    stopped: list[int] = state["stopped"]
+
+    def advance(h: float, first: bool) -> Array:
+        nonlocal history
+        coef = SBDF1.coefficients() if first or scheme.order == 1 else (
+            scheme.coefficients(h / state["h_prev"]))
+        x_new, sigma = step(coef, history, physics, h)
+        if weights is not None:
+            x_new = apply_filter(x_new, weights)
+        # Vesicles that failed keep their last state (they no longer evolve).
+        for i, s in enumerate(status):
+            if s != "complete":
+                x_new[i] = history[0][i]
+                sigma[i] = 0.0
+        history = [x_new, history[0]]
+        state["h_prev"] = h
+        return sigma
+
+    def monitor(t: float) -> None:
+        c = curve_of(history[0])
+        area_err = np.abs(c.area / area0 - 1.0)
+        length_err = np.abs(c.length / length0 - 1.0)
+        for i in range(k):
+            if status[i] != "complete":
+                continue
+            if not np.all(np.isfinite(history[0][i])):
+                status[i] = f"failed: non-finite positions at t = {t:.6g}"
+            elif area_err[i] > configs[i].numerics.area_tol:
+                status[i] = (f"failed: area error {area_err[i]:.3g} exceeds numerics.area_tol "
+                             f"at t = {t:.6g}")
+            elif length_err[i] > configs[i].numerics.length_tol:
+                status[i] = (f"failed: length error {length_err[i]:.3g} exceeds "
+                             f"numerics.length_tol at t = {t:.6g}")
+            if status[i] != "complete":  # keep the last good state and its frames only
+                history[0][i] = history[1][i]
+                stopped[i] = len(frames.time)
+
+    if state["step"] == 0:
+        substeps = startup_steps(dt, num.startup if scheme.order > 1 else 0)
+        for j, h in enumerate(substeps):
+            sigma = advance(h, first=(j == 0))
+        monitor(dt)
+        state["step"] = 1
+        if save_every == 1:
+            frames.add(dt, history[0], sigma)
+    while state["step"] < n_steps and any(s == "complete" for s in status):
+        sigma = advance(dt, first=False)
+        state["step"] += 1
+        t = state["step"] * dt
+        monitor(t)
+        if state["step"] % save_every == 0 or state["step"] == n_steps:
+            frames.add(t, history[0], sigma)
+        if checkpoint is not None and state["step"] % num.checkpoint_every == 0:
+            state["history"] = history
+            _save_checkpoint(checkpoint, state)
+        if progress is not None and state["step"] % 10 == 0:
+            progress(state["step"] / n_steps)
+    if progress is not None:
+        progress(1.0)
+    return [_trajectory(configs[i], i, frames, physics, status[i], stopped[i]) for i in range(k)]
+
+
+def run_bim(
+    config: Config,
+    progress: Progress | None = None,
+    checkpoint: Path | None = None,
+    resume: bool = False,
+) -> xr.Dataset:
+    """One vesicle: an ensemble of one."""
+    return run_bim_ensemble([config], progress, checkpoint, resume)[0]
+
+
+def _save_checkpoint(path: Path, state: dict) -> None:
+    frames: _Frames = state["frames"]
+    tmp = path.with_name(path.name + ".tmp")
+    with open(tmp, "wb") as fh:
+        np.savez(
+            fh,
+            history0=state["history"][0],
+            history1=state["history"][1],
+            h_prev=state["h_prev"],
+            step=state["step"],
+            status=np.array(state["status"]),
+            stopped=np.array(state["stopped"]),
+            time=np.array(frames.time),
+            positions=np.stack(frames.positions),
+            tension=np.stack(frames.tension),
+        )
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, path)
+
+
+def _load_checkpoint(path: Path, k: int, n: int) -> dict:
+    with np.load(path) as data:
+        if data["history0"].shape != (k, 2 * n):
+            raise ValueError(f"checkpoint {path} does not match this configuration")
+        frames = _Frames(list(data["time"]), list(data["positions"]), list(data["tension"]))
+        return {
+            "history": [data["history0"].copy(), data["history1"].copy()],
+            "h_prev": float(data["h_prev"]),
+            "step": int(data["step"]),
+            "status": [str(s) for s in data["status"]],
+            "stopped": [int(s) for s in data["stopped"]],
+            "frames": frames,
+        }
+
+
+def _radius_modes(curve: Curve, n_modes: int) -> tuple[Array, Array]:
+    """Shape modes per frame; NaN for a frame that is not star-shaped about its centroid."""
+    try:
+        return curve.radius_modes(n_modes)
+    except DegenerateShapeError:
+        a = np.full((curve.x.shape[0], n_modes + 1), np.nan)
+        b = a.copy()
+        for j in range(curve.x.shape[0]):
+            with contextlib.suppress(DegenerateShapeError):
+                a[j], b[j] = Curve.from_points(curve.x[j], curve.y[j]).radius_modes(n_modes)
+        return a, b
+
+
+def _trajectory(config: Config, i: int, frames: _Frames, physics: Physics, status: str,
+                stopped: int) -> xr.Dataset:
+    end = len(frames.time) if stopped < 0 else stopped
+    pos = np.stack([p[i] for p in frames.positions[:end]])
+    n = pos.shape[-1] // 2
+    curve = Curve.from_points(pos[:, :n], pos[:, n:])
+    n_modes = min(16, n // 2 - 1)
+    a, b = _radius_modes(curve, n_modes)
+    cx, cy = curve.centroid
+    marked = np.arctan2(pos[:, n] - cy, pos[:, 0] - cx)
+    nt = pos.shape[0]
+    return make_trajectory(
+        np.array(frames.time[:end]),
+        x=pos[:, :n],
+        y=pos[:, n:],
+        bending=np.broadcast_to(physics.bending[i], (nt, n)),
+        spontaneous_curvature=np.broadcast_to(physics.curvature[i], (nt, n)),
+        tension=np.stack([s[i] for s in frames.tension[:end]]),
+        area=curve.area,
+        length=curve.length,
+        reduced_area=curve.reduced_area,
+        inclination_angle=unwrap_inclination(curve.inclination_angle()),
+        deformation=curve.deformation(),
+        material_phase=np.unwrap(marked),
+        modes=np.arange(n_modes + 1),
+        a=a,
+        b=b,
+        config_toml=config.to_toml(),
+        engine="bim",
+        status=status,
+    )
