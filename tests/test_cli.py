@@ -164,11 +164,25 @@ def test_out_with_wrong_suffix(tmp_path: Path) -> None:
     assert not out.exists()
 
 
-def test_simulate_bim_is_unavailable(tmp_path: Path) -> None:
-    config = write(tmp_path / "bim.toml", THEORY_TOML.replace('"theory"', '"bim"'))
+def test_simulate_bim_writes_a_trajectory(tmp_path: Path) -> None:
+    text = THEORY_TOML.replace('"theory"', '"bim"').replace("t_end = 1.0", "t_end = 0.1")
+    config = write(tmp_path / "bim.toml", text + "points = 32\n")
     out = tmp_path / "bim.nc"
+    result = runner.invoke(app, ["simulate", str(config), "--out", str(out), "-q"])
+    assert result.exit_code == 0, result.stderr
+    ds = read_trajectory(out)
+    assert ds.attrs["engine"] == "bim" and ds.attrs["status"] == "complete"
+    assert ds.sizes["point"] == 32 and ds.sizes["time"] == 11
+    assert abs(float(ds["reduced_area"][0]) - REDUCED_AREA) < 1e-9
+    assert not (tmp_path / "bim.nc.ckpt").exists()  # removed once the trajectory is written
+
+
+def test_simulate_bim_exact_circle_is_refused(tmp_path: Path) -> None:
+    text = THEORY_TOML.replace('"theory"', '"bim"').replace("0.99865", "1.0")
+    config = write(tmp_path / "circle.toml", text)
+    out = tmp_path / "circle.nc"
     result = runner.invoke(app, ["simulate", str(config), "--out", str(out)])
-    assert_user_error(result.exit_code, result.stdout, result.stderr, "'bim'", "not available")
+    assert_user_error(result.exit_code, result.stdout, result.stderr, "reduced_area", "circle")
     assert not out.exists()
 
 

@@ -67,7 +67,9 @@ OutNc = Annotated[Path, typer.Option("--out", "-o", help="Trajectory file to wri
 Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
 
 
-def _simulate(config_path: Path, out: Path, quiet: bool, engine: str | None) -> None:
+def _simulate(
+    config_path: Path, out: Path, quiet: bool, engine: str | None, resume: bool = False
+) -> None:
     from .config import load_config
     from .io import write_trajectory
     from .simulate import run
@@ -78,9 +80,14 @@ def _simulate(config_path: Path, out: Path, quiet: bool, engine: str | None) -> 
         if engine is not None and config.engine != engine:
             config = config.replace({"engine": engine})
         start = time.perf_counter()
+        checkpoint = out.with_name(out.name + ".ckpt")
+        if resume and not checkpoint.is_file() and not quiet:
+            typer.echo(f"no checkpoint {checkpoint}: starting from t = 0", err=True)
+        out.parent.mkdir(parents=True, exist_ok=True)
         with _progress(f"{config.engine} {config_path.name}", quiet) as progress:
-            ds = run(config, progress=progress)
+            ds = run(config, progress=progress, checkpoint=checkpoint, resume=resume)
         write_trajectory(ds, out)
+        checkpoint.unlink(missing_ok=True)
     status = ds.attrs["status"]
     if not quiet:
         typer.echo(f"{out}: {status}, {ds.sizes['time']} frames, "
@@ -89,10 +96,19 @@ def _simulate(config_path: Path, out: Path, quiet: bool, engine: str | None) -> 
         raise typer.Exit(1)
 
 
+Resume = Annotated[
+    bool, typer.Option("--resume", help="Continue from the checkpoint FILE.nc.ckpt if present.")
+]
+
+
 @app.command()
-def simulate(config: Path, out: OutNc, quiet: Quiet = False) -> None:
-    """Run CONFIG with the engine it names and write its trajectory."""
-    _simulate(config, out, quiet, None)
+def simulate(config: Path, out: OutNc, quiet: Quiet = False, resume: Resume = False) -> None:
+    """Run CONFIG with the engine it names and write its trajectory.
+
+    A boundary-integral run saves a checkpoint beside the output as it goes; after a kill,
+    the same command with --resume continues from it.
+    """
+    _simulate(config, out, quiet, None, resume)
 
 
 @app.command()

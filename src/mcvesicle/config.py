@@ -116,7 +116,7 @@ class Physics(BaseModel):
     reduced_area: Float = Field(gt=0.0, le=1.0)
     viscosity_ratio: Float = Field(default=1.0, gt=0.0)
     capillary: Float = Field(gt=0.0)
-    flow: Literal["shear", "extensional", "poiseuille"] = "shear"
+    flow: Literal["shear", "extensional", "poiseuille", "none"] = "shear"
     channel_width: Float = Field(default=5.0, gt=0.0)  # Poiseuille half-width, in units of a
 
 

@@ -95,9 +95,9 @@ def run_bim_ensemble(
         width=configs[0].physics.channel_width,
     )
     area0, length0 = curve0.area, curve0.length
-    weights = hou_li_filter(n) if num.filter else None
+    use_filter = num.filter
     scheme = scheme_for(num.order)
-    n_steps = int(round(num.t_end / dt))
+    n_steps = round(num.t_end / dt)
     save_every = configs[0].output.save_every
 
     # State: history [X^n, X^(n-1)], previous step size, step index, status per vesicle.
@@ -117,8 +117,8 @@ def run_bim_ensemble(
         coef = SBDF1.coefficients() if first or scheme.order == 1 else (
             scheme.coefficients(h / state["h_prev"]))
         x_new, sigma = step(coef, history, physics, h)
-        if weights is not None:
-            x_new = apply_filter(x_new, weights)
+        if use_filter:
+            x_new = apply_filter(x_new, hou_li_filter(n, h))
         # Vesicles that failed keep their last state (they no longer evolve).
         for i, s in enumerate(status):
             if s != "complete":

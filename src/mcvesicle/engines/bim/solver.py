@@ -42,14 +42,20 @@ class Physics:
     width: float = 5.0
 
 
-def hou_li_filter(n: int) -> Array:
-    """Spectral filter exp(-36 (|k|/(N/2))^36) (Hou, Lowengrub & Shelley 1994) on rfft modes.
+#: Strain over which the filter acts with its full strength exp(-36 (|k|/(N/2))^36).
+FILTER_STRAIN = 0.01
 
-    It leaves the resolved modes untouched (below 1e-15 for |k| < 0.37 N/2) and removes the
-    near-Nyquist modes in which aliasing of the nonlinear terms would otherwise grow.
+
+def hou_li_filter(n: int, h: float = FILTER_STRAIN) -> Array:
+    """Spectral filter exp(-36 (|k|/(N/2))^36 h/0.01) (Hou, Lowengrub & Shelley 1994).
+
+    It leaves the resolved modes untouched (below 1e-15 for |k| < 0.37 N/2) and damps the
+    near-Nyquist modes in which aliasing of the nonlinear terms would otherwise grow. The
+    strength is proportional to the step h, so that the filter acts as a fixed high-order
+    dissipation per unit strain and does not spoil the temporal order of the scheme.
     """
     k = np.arange(n // 2 + 1) / (n / 2)
-    return np.exp(-36.0 * k**36)
+    return np.exp(-36.0 * k**36 * (h / FILTER_STRAIN))
 
 
 def apply_filter(xs: Array, weights: Array) -> Array:

@@ -1,0 +1,235 @@
+"""The boundary-integral engine: conservation, convergence orders, and the theory's limits."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mcvesicle.config import parse_config
+from mcvesicle.engines.bim.run import run_bim, run_bim_ensemble
+from mcvesicle.engines.theory import run_theory
+from mcvesicle.engines.theory.steady import steady_deformation, steady_inclination
+from mcvesicle.geometry import Curve
+from mcvesicle.membrane import bending_energy
+from mcvesicle.parameters import deformation_amplitude
+from mcvesicle.regimes import classify
+
+
+def bim(physics=None, numerics=None, membrane=None, initial=None, save_every=10, paper=None):
+    table = {"engine": "bim", "numerics": {"points": 32, "dt": 0.01, "t_end": 1.0,
+                                           **(numerics or {})},
+             "output": {"save_every": save_every}}
+    if paper is not None:
+        table["paper"] = paper
+    else:
+        table["physics"] = {"reduced_area": 0.9, "capillary": 1.0, **(physics or {})}
+    if membrane:
+        table["membrane"] = membrane
+    if initial:
+        table["initial"] = initial
+    return parse_config(table)
+
+
+def final_positions(ds):
+    return np.concatenate([ds["x"].values[-1], ds["y"].values[-1]])
+
+
+def relative_drift(ds, name):
+    v = ds[name].values
+    return float(np.max(np.abs(v / v[0] - 1.0)))
+
+
+def test_initial_shape_has_exact_reduced_area_and_length():
+    """Exact up to the spectral error of the N-point sample of the shape."""
+    for ra, kind, n, tol in ((0.99865, "modes", 64, 1e-13), (0.9, "modes", 64, 1e-9),
+                             (0.9, "modes", 128, 1e-13), (0.65, "ellipse", 64, 1e-11)):
+        spacing = "parameter" if kind == "ellipse" else "arclength"
+        cfg = bim({"reduced_area": ra}, {"points": n, "t_end": 0.01, "spacing": spacing},
+                  initial={"kind": kind}, save_every=1)
+        ds = run_bim(cfg)
+        assert abs(float(ds["reduced_area"][0]) - ra) < tol
+        assert abs(float(ds["length"][0]) - 2 * np.pi) < 1e-12
+
+
+def test_reduced_area_065_conserves_area_and_length():
+    """Issue case: R_A 0.65, lambda 1, N 64, dt 0.01, t_end 10, second order (Ca = 10)."""
+    cfg = bim({"reduced_area": 0.65, "capillary": 10.0},
+              {"points": 64, "t_end": 10.0, "spacing": "parameter"}, initial={"kind": "ellipse"})
+    ds = run_bim(cfg)
+    assert ds.attrs["status"] == "complete"
+    assert relative_drift(ds, "area") < 1e-5
+    assert relative_drift(ds, "length") < 1e-6
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_temporal_order_by_step_halving(order):
+    """Errors at t = 1 against a fine-step reference fall like dt^order (within 0.2).
+
+    N = 64 resolves the shape, so the spectral filter acts on modes of size ~1e-13 only
+    (at N = 32 it would act on resolved modes and, being a split step, lower the order).
+    """
+    def positions(dt):
+        cfg = bim({"reduced_area": 0.9, "capillary": 1.0},
+                  {"dt": dt, "order": order, "t_end": 1.0, "points": 64}, save_every=1000)
+        return final_positions(run_bim(cfg))
+
+    reference = positions(0.01 / 32)
+    errors = [np.max(np.abs(positions(dt) - reference)) for dt in (0.02, 0.01, 0.005)]
+    rates = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(rates - order) < 0.2), rates
+
+
+def test_stiff_membrane_does_not_force_a_small_step():
+    """Ca = 1e-3 with dt = 0.01 (the explicit limit would be ~Ca h^3): stable, conservative."""
+    cfg = bim({"reduced_area": 0.9, "capillary": 1e-3}, {"t_end": 2.0})
+    ds = run_bim(cfg)
+    assert ds.attrs["status"] == "complete"
+    assert relative_drift(ds, "length") < 1e-6
+    assert relative_drift(ds, "area") < 1e-3
+
+
+def test_relaxation_at_rest_decreases_bending_energy_and_converges():
+    cfg = bim({"reduced_area": 0.8, "capillary": 1.0, "flow": "none"},
+              {"points": 64, "t_end": 3.0, "dt": 0.005, "spacing": "parameter"},
+              initial={"kind": "ellipse", "inclination": 0.3}, save_every=1)
+    ds = run_bim(cfg)
+    curve = Curve.from_points(ds["x"].values, ds["y"].values)
+    energy = bending_energy(curve, ds["bending"].values, ds["spontaneous_curvature"].values)
+    assert np.all(np.diff(energy) <= 1e-10 * energy[0])
+    assert energy[-1] < 0.9 * energy[0]
+    late = np.abs(np.diff(energy[-100:])) / energy[-1]
+    assert np.max(late) < 1e-6  # converged: relative change per step below 1e-6
+    assert abs(float(ds["inclination_angle"][-1]) - 0.3) < 1e-8  # no flow, no rotation
+
+
+def test_exact_circle_is_refused():
+    with pytest.raises(ValueError, match="circle"):
+        bim({"reduced_area": 1.0})
+
+
+@pytest.mark.parametrize("lam", [1.0, 4.0])
+def test_nearly_circular_steady_state(lam):
+    """R_A -> 1: normal velocity vanishes at steady state and the material turns at -1/2."""
+    deviations = []
+    for ra in (0.999, 0.9999):
+        cfg = bim({"reduced_area": ra, "viscosity_ratio": lam}, {"dt": 0.005, "t_end": 2.0},
+                  save_every=1)
+        ds = run_bim(cfg)
+        x, y = ds["x"].values, ds["y"].values
+        curve = Curve.from_points(x[-2], y[-2])  # central difference: O(dt^2) velocity
+        ux, uy = (x[-1] - x[-3]) / 0.01, (y[-1] - y[-3]) / 0.01
+        nx, ny = curve.normal
+        assert np.max(np.abs(ux * nx + uy * ny)) < 1e-4 * np.max(np.hypot(ux, uy))
+        omega = np.gradient(ds["material_phase"].values, ds["time"].values)[-10:].mean()
+        deviations.append(abs(omega + 0.5))
+    assert deviations[1] < 0.4 * deviations[0]  # -> -1/2 as R_A -> 1 (like delta)
+    assert deviations[1] < 0.01
+
+
+def test_steady_angle_and_deformation_match_the_theory():
+    """phieq and eqn:TaylorDeformConstB: the errors fall at least like 1 - R_A."""
+    errors = []
+    for ra in (0.999, 0.995, 0.99):
+        ds = run_bim(bim({"reduced_area": ra}, {"dt": 0.005, "t_end": 2.0}))
+        errors.append((abs(float(ds["inclination_angle"][-1]) - steady_inclination(ra, 1.0)),
+                       abs(float(ds["deformation"][-1]) - steady_deformation(ra))))
+    errors = np.array(errors)
+    excess = np.array([0.001, 0.005, 0.01])
+    assert np.all(errors[:, 0] < 0.08 * excess)  # angle error / (1 - R_A) bounded
+    assert np.all(errors[:, 1] < 0.03 * excess)
+    slopes = np.diff(np.log(errors), axis=0) / np.diff(np.log(excess))[:, None]
+    assert np.all(slopes > 1.0)  # measured ~1.5 for both (O(eps^3))
+
+
+def test_angle_decreases_with_viscosity_ratio_and_tumbles_beyond_critical():
+    phis = []
+    for lam in (1.0, 2.0, 3.0):
+        ds = run_bim(bim({"reduced_area": 0.9, "viscosity_ratio": lam, "capillary": 10.0},
+                         {"t_end": 10.0}))
+        phis.append(float(ds["inclination_angle"][-1]))
+    assert phis[0] > phis[1] > phis[2] > 0
+    ds = run_bim(bim({"reduced_area": 0.9, "viscosity_ratio": 10.0, "capillary": 10.0},
+                     {"t_end": 20.0}))
+    s = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.2)
+    assert s.regime == "tumbling"
+
+
+PAPER = {"eps": 0.01, "Q": 3.0, "C": 1.0, "lambda": 1.0, "M": 2}
+
+
+@pytest.mark.parametrize(("k", "regime", "rms_bound"), [(0.8, "swinging", 0.12),
+                                                         (1.2, "tumbling", 0.06)])
+def test_fig3a_against_theory(k, regime, rms_bound):
+    """eps 0.01, Q 3, lambda 1, M 2: swinging at 0.8, tumbling at 1.2, close to the theory."""
+    paper = {**PAPER, "kappa_bar_over_C": k}
+    numerics = {"t_end": 4 * np.pi, "dt": 0.01}
+    ds = run_bim(bim(paper=paper, numerics=numerics, save_every=5))
+    theory = run_theory(parse_config({"paper": paper, "numerics": {**numerics},
+                                      "output": {"save_every": 5}}))
+    s = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.1)
+    assert s.regime == regime
+    assert ds.attrs["status"] == "complete"
+    rms = np.sqrt(np.mean((ds["inclination_angle"].values
+                           - theory["inclination_angle"].values) ** 2))
+    assert rms < rms_bound  # measured 0.090 and 0.034 rad
+
+
+def test_spontaneous_curvature_mirrors_bending_at_leading_order():
+    """Section 2.5: zeta = -kappa with H0 = 0 gives the motion of kappa, to O(eps)."""
+    phys = {"reduced_area": 0.99865, "capillary": 0.01}
+    mode = {"mode": 2, "amplitude": 0.008}
+    runs = [
+        run_bim(bim(phys, {"t_end": 4.0}, membrane={"bending": [mode]})),
+        run_bim(bim(phys, {"t_end": 4.0}, membrane={"spontaneous_curvature": {
+            "mean": 0.0, "modes": [{"mode": 2, "amplitude": -0.008}]}})),
+    ]
+    phi = [r["inclination_angle"].values for r in runs]
+    swing = np.ptp(phi[0])
+    assert swing > 0.5
+    assert np.max(np.abs(phi[0] - phi[1])) < 0.1 * swing  # O(eps) = O(0.03 relative)
+
+
+def test_checkpoint_resume_is_bitwise(tmp_path):
+    cfg = bim({"reduced_area": 0.95}, {"t_end": 0.5, "checkpoint_every": 13},
+              membrane={"bending": [{"mode": 2, "amplitude": 0.1}]})
+    reference = run_bim(cfg)
+    ckpt = tmp_path / "run.ckpt"
+
+    class Killed(Exception):
+        pass
+
+    def kill(fraction):
+        if fraction > 0.55:
+            raise Killed
+
+    with pytest.raises(Killed):
+        run_bim(cfg, progress=kill, checkpoint=ckpt)
+    assert ckpt.is_file()
+    resumed = run_bim(cfg, checkpoint=ckpt, resume=True)
+    for name in ("x", "y", "tension", "inclination_angle"):
+        assert np.array_equal(resumed[name].values, reference[name].values, equal_nan=True)
+
+
+def test_ensemble_matches_single_runs():
+    configs = [bim({"reduced_area": ra, "viscosity_ratio": lam}, {"t_end": 0.3})
+               for ra, lam in ((0.9, 1.0), (0.95, 3.0), (0.8, 0.5))]
+    together = run_bim_ensemble(configs)
+    for cfg, ds in zip(configs, together, strict=True):
+        alone = run_bim(cfg)
+        assert np.max(np.abs(final_positions(ds) - final_positions(alone))) < 1e-12
+
+
+def test_extensional_flow_aligns_with_the_stretching_axis():
+    ds = run_bim(bim({"reduced_area": 0.9, "flow": "extensional", "capillary": 1.0},
+                     {"t_end": 4.0}, initial={"inclination": 0.6}))
+    assert abs(float(ds["inclination_angle"][-1])) < 1e-3
+    assert float(ds["deformation"][-1]) > float(ds["deformation"][0])
+
+
+def test_poiseuille_flow_translates_along_the_channel():
+    ds = run_bim(bim({"reduced_area": 0.9, "flow": "poiseuille", "channel_width": 5.0},
+                     {"t_end": 1.0}, initial={"center": (0.0, 1.0)}))
+    cx = Curve.from_points(ds["x"].values, ds["y"].values).centroid[0]
+    speed = (cx[-1] - cx[0]) / 1.0
+    assert 0.5 * 2.5 * (1 - 0.04) < speed < 2.5 * (1 - 0.04)  # below the centreline speed there
+    assert deformation_amplitude(0.9) > 0
