@@ -233,3 +233,51 @@ def test_poiseuille_flow_translates_along_the_channel():
     speed = (cx[-1] - cx[0]) / 1.0
     assert 0.5 * 2.5 * (1 - 0.04) < speed < 2.5 * (1 - 0.04)  # below the centreline speed there
     assert deformation_amplitude(0.9) > 0
+
+
+def test_reparametrisation_carries_the_material_along():
+    """Parameter-spaced ellipse redistributed every 20 steps: the same motion as the material
+    run at the resolution's accuracy, the material fields following their labels."""
+    common = dict(physics={"reduced_area": 0.8, "capillary": 1.0},
+                  membrane={"bending": [{"mode": 2, "amplitude": 0.3}]},
+                  initial={"kind": "ellipse"})
+    plain = run_bim(bim(numerics={"points": 64, "t_end": 2.0, "spacing": "parameter"}, **common))
+    moved = run_bim(bim(numerics={"points": 64, "t_end": 2.0, "spacing": "parameter",
+                                  "reparametrize_every": 20}, **common))
+    assert abs(float(plain["inclination_angle"][-1] - moved["inclination_angle"][-1])) < 1e-4
+    assert abs(float(plain["material_phase"][-1] - moved["material_phase"][-1])) < 1e-3
+    speed = Curve.from_points(moved["x"].values[-1], moved["y"].values[-1]).speed
+    assert np.ptp(speed) / speed.mean() < 0.05  # redistributed (started near 0.5)
+    b_plain = np.sort(plain["bending"].values[-1])
+    assert abs(moved["bending"].values[-1].max() - b_plain.max()) < 0.01
+    assert relative_drift(moved, "area") < 1e-4
+
+
+def test_monitor_stops_a_run_and_keeps_what_was_computed():
+    cfg = bim({"reduced_area": 0.9, "capillary": 1.0}, {"t_end": 1.0, "order": 1,
+                                                        "area_tol": 1e-4}, save_every=1)
+    ds = run_bim(cfg)
+    assert ds.attrs["status"].startswith("failed: area error")
+    assert 1 < ds.sizes["time"] < 101
+    area = ds["area"].values
+    assert np.max(np.abs(area / area[0] - 1)) <= 1e-4  # only frames within tolerance kept
+
+
+def test_m3_bending_supports_the_area_closure():
+    """Mode-3 bending with shape modes 3-5: the full simulation keeps the excess area, as
+    the default closure does; the printed closure drifts and misses mode 2 (erratum E1)."""
+    base = {"physics": {"reduced_area": 0.99, "viscosity_ratio": 1.0, "capillary": 0.05},
+            "membrane": {"bending": [{"mode": 3, "amplitude": 0.05}]},
+            "initial": {"inclination": 0.5, "shape": [{"mode": 3, "amplitude": 0.3},
+                                                      {"mode": 4, "amplitude": 0.2, "phase": 1.0},
+                                                      {"mode": 5, "amplitude": 0.1}]},
+            "output": {"save_every": 4}}
+    numerics = {"t_end": 1.5, "dt": 0.005, "modes": 5, "points": 64}
+    full = run_bim(parse_config({**base, "engine": "bim", "numerics": numerics}))
+    amp = np.hypot(full["a"].values[:, 2], full["b"].values[:, 2])
+    misfit = {}
+    for closure in ("area", "paper"):
+        t = run_theory(parse_config({**base, "numerics": {**numerics, "closure": closure}}))
+        misfit[closure] = np.max(np.abs(np.hypot(t["a"].values[:, 2], t["b"].values[:, 2]) - amp))
+    assert misfit["area"] < 0.5 * misfit["paper"]
+    assert relative_drift(full, "area") < 1e-4

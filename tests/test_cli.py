@@ -256,3 +256,36 @@ def test_process_version_and_expand(tmp_path: Path) -> None:
     proc = run_cli("config", "expand", "paper.toml", cwd=tmp_path)
     assert proc.returncode == 0, proc.stderr
     assert parse_config(tomllib.loads(proc.stdout)) == load_config(tmp_path / "paper.toml")
+
+
+def test_killed_bim_run_resumes_bitwise(tmp_path: Path) -> None:
+    """SIGKILL mid-run, then the same command with --resume: the final state equals that of
+    an uninterrupted run, bit for bit."""
+    import os
+    import signal
+    import time
+
+    text = THEORY_TOML.replace('"theory"', '"bim"').replace("t_end = 1.0", "t_end = 3.0")
+    config = write(tmp_path / "bim.toml", text + "points = 32\ncheckpoint_every = 40\n")
+    out = tmp_path / "killed.nc"
+    ckpt = tmp_path / "killed.nc.ckpt"
+    cmd = [sys.executable, "-m", "mcvesicle", "simulate", str(config), "--out", str(out), "-q"]
+    proc = subprocess.Popen(cmd)
+    deadline = time.monotonic() + 60
+    while not ckpt.exists() and time.monotonic() < deadline and proc.poll() is None:
+        time.sleep(0.02)
+    time.sleep(0.1)
+    if proc.poll() is None:
+        os.kill(proc.pid, signal.SIGKILL)
+    proc.wait()
+    assert ckpt.exists() and not out.exists(), "the run finished before it could be killed"
+    resumed = subprocess.run([*cmd, "--resume"], capture_output=True, text=True)
+    assert resumed.returncode == 0, resumed.stderr
+    straight = tmp_path / "straight.nc"
+    done = subprocess.run([sys.executable, "-m", "mcvesicle", "simulate", str(config),
+                           "--out", str(straight), "-q"], capture_output=True, text=True)
+    assert done.returncode == 0, done.stderr
+    a, b = read_trajectory(out), read_trajectory(straight)
+    for name in ("x", "y", "tension", "inclination_angle"):
+        assert np.array_equal(a[name].values, b[name].values, equal_nan=True)
+    assert not ckpt.exists()

@@ -1,4 +1,7 @@
-"""Speed measurements (``mcvesicle bench``): wall times on this machine, never asserted."""
+"""Speed measurements (``mcvesicle bench``): wall times on this machine, never asserted.
+
+BLAS is limited to one thread, so the numbers are per core.
+"""
 
 from __future__ import annotations
 
@@ -7,9 +10,10 @@ import time
 from collections.abc import Callable
 
 import numpy as np
+from threadpoolctl import threadpool_limits
 
 
-def _best_of(fn: Callable[[], object], repeat: int = 5) -> float:
+def _best_of(fn: Callable[[], object], repeat: int = 3) -> float:
     best = np.inf
     for _ in range(repeat):
         start = time.perf_counter()
@@ -18,7 +22,10 @@ def _best_of(fn: Callable[[], object], repeat: int = 5) -> float:
     return float(best)
 
 
-def theory_rows() -> list[tuple[str, float, str]]:
+Row = tuple[str, str, str]
+
+
+def theory_rows() -> list[Row]:
     """One Fig. 3a-length theory run (tau in [0, 4 pi]) in several settings."""
     from .config import parse_config
     from .engines.theory import AngleEquation, run_theory
@@ -26,29 +33,90 @@ def theory_rows() -> list[tuple[str, float, str]]:
     base = {"eps": 0.01, "Q": 3.0, "C": 1.0, "lambda": 1.0, "M": 2, "kappa_bar_over_C": 1.2}
     rows = []
     for label, numerics in (
-        ("theory, Fig. 3a run, mean advection", {}),
+        ("theory, Fig. 3a run (tau to 4 pi), mean advection", {}),
         ("theory, Fig. 3a run, 8 modes, full advection (64 points)",
          {"modes": 8, "advection": "full"}),
     ):
         numerics = {"t_end": 4 * np.pi, "dt": 0.01, **numerics}
         cfg = parse_config({"paper": base, "numerics": numerics})
-        rows.append((label, _best_of(lambda cfg=cfg: run_theory(cfg, chunks=1)), "s per run"))
+        t = _best_of(lambda cfg=cfg: run_theory(cfg, chunks=1))
+        rows.append((label, f"{t:.3f} s", ""))
     eq = AngleEquation.from_physics(1 - 1.5 * 0.03**2, 1.0, 1.2)
     tau = np.linspace(0, 4 * np.pi, 1257)
-    rows.append(("angle equation alone, same run", _best_of(lambda: eq.solve(tau, np.pi / 4)),
-                 "s per run"))
+    rows.append(("angle equation alone, same run", f"{_best_of(lambda: eq.solve(tau, 0.8)):.3f} s",
+                 ""))
     return rows
 
 
-def run_benchmarks() -> str:
+def _shear_065(points: int, t_end: float):
+    from .config import parse_config
+
+    return parse_config({
+        "engine": "bim",
+        "physics": {"reduced_area": 0.65, "viscosity_ratio": 1.0, "capillary": 10.0},
+        "initial": {"kind": "ellipse"},
+        "numerics": {"points": points, "dt": 0.01, "t_end": t_end, "spacing": "parameter"},
+        "output": {"save_every": 100},
+    })
+
+
+def bim_rows() -> list[Row]:
+    """The issue's shear run, time per step against N, and the ensemble mode."""
+    from .engines.bim.run import run_bim, run_bim_ensemble
+
+    rows = []
+    # 1000 steps at N = 64; start-up (imports, first matrices) excluded by a warm-up run.
+    cfg = _shear_065(64, 10.0)
+    run_bim(_shear_065(64, 0.05))
+    start = time.perf_counter()
+    ds = run_bim(cfg)
+    wall = time.perf_counter() - start
+    area = ds["area"].values
+    length = ds["length"].values
+    rows.append(("bim, R_A 0.65, lambda 1, Ca 10, N 64, dt 0.01, 1000 steps, SBDF2",
+                 f"{wall:.2f} s",
+                 f"area err {np.max(np.abs(area / area[0] - 1)):.1e}, "
+                 f"length err {np.max(np.abs(length / length[0] - 1)):.1e}"))
+    for n in (32, 64, 128, 256):
+        steps = 200 if n < 256 else 50
+        c = _shear_065(n, 0.01 * (steps + 1))
+        t_short = _best_of(lambda c=_shear_065(n, 0.01): run_bim(c), repeat=2)
+        t_long = _best_of(lambda c=c: run_bim(c), repeat=2)
+        rows.append((f"bim, time per step, N = {n}", f"{(t_long - t_short) / steps * 1e3:.2f} ms",
+                     ""))
+    # Ensemble of K = 64 at N = 32 against 64 single runs, 100 steps each.
+    k, steps = 64, 100
+    configs = [_shear_065(32, steps * 0.01).replace({"physics.viscosity_ratio": 1.0 + 0.02 * i})
+               for i in range(k)]
+    t_single = _best_of(lambda: [run_bim(c) for c in configs[:8]], repeat=1) * (k / 8)
+    t_ensemble = _best_of(lambda: run_bim_ensemble(configs), repeat=1)
+    rows.append((f"bim, {k} single runs, N 32, {steps} steps (8 timed, scaled)",
+                 f"{t_single:.2f} s", f"{t_single / k / steps * 1e3:.2f} ms per vesicle-step"))
+    rows.append((f"bim, ensemble of {k}, N 32, {steps} steps", f"{t_ensemble:.2f} s",
+                 f"{t_ensemble / k / steps * 1e3:.2f} ms per vesicle-step, "
+                 f"{t_single / t_ensemble:.1f}x cheaper"))
+    # A dense LU of the full 3N system at N = 64, the issue's yardstick for a step.
+    a = np.random.default_rng(0).random((192, 192))
+    t_lu = _best_of(lambda: [np.linalg.solve(a, a[:, 0]) for _ in range(100)]) / 100
+    rows.append(("dense LU solve of one 3N x 3N system, N = 64", f"{t_lu * 1e3:.3f} ms", ""))
+    return rows
+
+
+def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim")) -> str:
     """All benchmarks as a Markdown table headed by the machine description."""
-    rows = theory_rows()
+    with threadpool_limits(1):
+        rows = []
+        if "theory" in engines:
+            rows += theory_rows()
+        if "bim" in engines:
+            rows += bim_rows()
     lines = [
         f"machine: {platform.machine()}, {platform.processor() or 'unknown cpu'}, "
-        f"Python {platform.python_version()}, numpy {np.__version__}",
+        f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "
+        f"numpy {np.__version__}, one BLAS thread",
         "",
-        "| case | time | unit |",
+        "| case | time | notes |",
         "| --- | ---: | --- |",
     ]
-    lines += [f"| {name} | {value:.4g} | {unit} |" for name, value, unit in rows]
+    lines += [f"| {name} | {value} | {note} |" for name, value, note in rows]
     return "\n".join(lines)

@@ -155,6 +155,7 @@ class Numerics(BaseModel):
     area_tol: Float = Field(default=1e-2, gt=0.0)
     length_tol: Float = Field(default=1e-2, gt=0.0)
     checkpoint_every: Int = Field(default=500, ge=1)
+    reparametrize_every: Int = Field(default=0, ge=0)  # steps; 0: points stay material
 
     @model_validator(mode="after")
     def _steps(self) -> Numerics:

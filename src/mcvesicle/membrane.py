@@ -69,17 +69,28 @@ def _diag_right(m: Array, v: Array) -> Array:
 class MembraneOperators:
     """Linear operators of the membrane on a frozen geometry (see module docstring).
 
-    ``bending @ X + bending_rhs`` is the bending force (..., 2N) up to a tension-like term;
+    ``bending @ X + bending_rhs`` is the bending force (..., 2N) up to a tension-like term,
+    where ``bending`` is block diagonal with ``bending_block`` on both components;
     ``tension @ sigma`` is the tension force d(sigma s*)/ds; ``stretch @ X`` is
     s* . dX/dalpha, the local length element of X; the paper's tension is
     sigma + ``tension_shift``.
     """
 
-    bending: Array  # (..., 2N, 2N)
+    bending_block: Array  # (..., N, N): the bending operator on each component
     bending_rhs: Array  # (..., 2N)
     tension: Array  # (..., 2N, N)
     stretch: Array  # (..., N, 2N)
     tension_shift: Array  # (..., N)
+
+    @property
+    def bending(self) -> Array:
+        """The block-diagonal (..., 2N, 2N) bending operator."""
+        block = self.bending_block
+        zero = np.zeros_like(block)
+        return np.concatenate(
+            [np.concatenate([block, zero], axis=-1), np.concatenate([zero, block], axis=-1)],
+            axis=-2,
+        )
 
 
 def membrane_operators(
@@ -94,11 +105,6 @@ def membrane_operators(
     ds = _diag_left(1.0 / curve.speed, da)
     dss = ds @ ds
     block = -(dss @ _diag_left(b, dss)) * inv_ca[..., None]
-    zero = np.zeros_like(block)
-    bending = np.concatenate(
-        [np.concatenate([block, zero], axis=-1), np.concatenate([zero, block], axis=-1)],
-        axis=-2,
-    )
     bh = b * h
     bh_s = (ds @ bh[..., None])[..., 0]
     bh_ss = (ds @ bh_s[..., None])[..., 0]
@@ -109,7 +115,7 @@ def membrane_operators(
     tension = np.concatenate([ds * tx[..., None, :], ds * ty[..., None, :]], axis=-2)
     stretch = np.concatenate([_diag_left(tx, da), _diag_left(ty, da)], axis=-1)
     shift = b * curve.curvature**2 * inv_ca
-    return MembraneOperators(bending, bending_rhs, tension, stretch, shift)
+    return MembraneOperators(block, bending_rhs, tension, stretch, shift)
 
 
 def elastic_force(

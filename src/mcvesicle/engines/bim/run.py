@@ -21,10 +21,16 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
 
 from ...config import Config
 from ...errors import DegenerateShapeError
-from ...geometry import Curve, unwrap_inclination
+from ...geometry import (
+    Curve,
+    interpolate_periodic,
+    resample_equal_arclength,
+    unwrap_inclination,
+)
 from ...io import make_trajectory
 from .initial import initial_points
 from .solver import Physics, apply_filter, curve_of, hou_li_filter, step
@@ -34,7 +40,8 @@ Array = NDArray[np.float64]
 Progress = Callable[[float], None]
 
 #: Configuration fields that must agree across an ensemble (one batched step for all).
-SHARED_NUMERICS = ("points", "dt", "t_end", "order", "startup", "filter", "checkpoint_every")
+SHARED_NUMERICS = ("points", "dt", "t_end", "order", "startup", "filter", "checkpoint_every",
+                   "reparametrize_every")
 
 
 @dataclass
@@ -44,19 +51,45 @@ class _Frames:
     time: list[float] = field(default_factory=list)
     positions: list[Array] = field(default_factory=list)  # (K, 2N) each
     tension: list[Array] = field(default_factory=list)  # (K, N) each
+    labels: list[Array] = field(default_factory=list)  # (K, N) each: material label per point
 
-    def add(self, t: float, x: Array, sigma: Array) -> None:
+    def add(self, t: float, x: Array, sigma: Array, labels: Array) -> None:
         self.time.append(t)
         self.positions.append(x.copy())
         self.tension.append(sigma.copy())
+        self.labels.append(labels.copy())
 
 
-def _material(config: Config, label: Array, points: Curve) -> tuple[Array, Array]:
-    """b = B/<B> (normalised by its perimeter average) and a H~ at the material labels."""
-    b = config.membrane.bending_stiffness(label)
-    b = b / (float(np.sum(b * points.speed)) / float(np.sum(points.speed)))
-    h = config.membrane.spontaneous_curvature.evaluate(label)
+def _material(configs: Sequence[Config], labels: Array, speed: Array) -> tuple[Array, Array]:
+    """b = B/<B> (normalised by its perimeter average) and a H~ at the labels, (K, N) each."""
+    b = np.stack([c.membrane.bending_stiffness(lab) for c, lab in zip(configs, labels,
+                                                                        strict=True)])
+    b /= (np.sum(b * speed, axis=-1) / np.sum(speed, axis=-1))[:, None]
+    h = np.stack([c.membrane.spontaneous_curvature.evaluate(lab)
+                  for c, lab in zip(configs, labels, strict=True)])
     return b, h
+
+
+def _reparametrize(history: list[Array], labels: Array) -> tuple[list[Array], Array]:
+    """Redistribute the points equally in arclength, carrying the labels along.
+
+    Positions (both history levels) and the periodic part label - alpha are interpolated
+    spectrally at the new parameter values; the points then stop being material points
+    until the next redistribution, but the material fields follow their labels.
+    """
+    k, n2 = history[0].shape
+    n = n2 // 2
+    alpha = 2.0 * np.pi * np.arange(n) / n
+    new_hist = [h.copy() for h in history]
+    new_labels = labels.copy()
+    for i in range(k):
+        curve = Curve.from_points(history[0][i, :n], history[0][i, n:])
+        a_new = resample_equal_arclength(curve, n)
+        for level, h in enumerate(history):
+            new_hist[level][i] = np.concatenate(
+                [interpolate_periodic(h[i, :n], a_new), interpolate_periodic(h[i, n:], a_new)])
+        new_labels[i] = interpolate_periodic(labels[i] - alpha, a_new) + a_new
+    return new_hist, new_labels
 
 
 def _check_ensemble(configs: Sequence[Config]) -> None:
@@ -75,25 +108,41 @@ def run_bim_ensemble(
     checkpoint: Path | None = None,
     resume: bool = False,
 ) -> list[xr.Dataset]:
-    """Advance K vesicles with the same discretisation in one batched step each."""
+    """Advance K vesicles with the same discretisation in one batched step each.
+
+    BLAS runs on one thread: the matrices are small (threads cost more than they save), a
+    sweep runs one process per core, and results are then bitwise reproducible on resume.
+    """
+    with threadpool_limits(1):
+        return _run(configs, progress, checkpoint, resume)
+
+
+def _run(
+    configs: Sequence[Config],
+    progress: Progress | None,
+    checkpoint: Path | None,
+    resume: bool,
+) -> list[xr.Dataset]:
     _check_ensemble(configs)
     num = configs[0].numerics
     k, n, dt = len(configs), num.points, num.dt
     pts = [initial_points(c) for c in configs]
     x0 = np.stack([np.concatenate([p[0], p[1]]) for p in pts])
-    labels = np.stack([p[2] for p in pts])
+    labels0 = np.stack([p[2] for p in pts])
     curve0 = curve_of(x0)
-    mats = [_material(c, labels[i], Curve.from_points(pts[i][0], pts[i][1]))
-            for i, c in enumerate(configs)]
-    physics = Physics(
-        viscosity_ratio=np.array([c.physics.viscosity_ratio for c in configs]),
-        capillary=np.array([c.physics.capillary for c in configs]),
-        bending=np.stack([m[0] for m in mats]),
-        curvature=np.stack([m[1] for m in mats]),
-        stretch0=curve0.speed,
-        flow=configs[0].physics.flow,
-        width=configs[0].physics.channel_width,
-    )
+
+    def physics_for(labels: Array, speed: Array) -> Physics:
+        b, h = _material(configs, labels, speed)
+        return Physics(
+            viscosity_ratio=np.array([c.physics.viscosity_ratio for c in configs]),
+            capillary=np.array([c.physics.capillary for c in configs]),
+            bending=b,
+            curvature=h,
+            stretch0=speed,
+            flow=configs[0].physics.flow,
+            width=configs[0].physics.channel_width,
+        )
+
     area0, length0 = curve0.area, curve0.length
     use_filter = num.filter
     scheme = scheme_for(num.order)
@@ -102,15 +151,17 @@ def run_bim_ensemble(
 
     # State: history [X^n, X^(n-1)], previous step size, step index, status per vesicle.
     state = {"history": [x0, x0], "h_prev": 0.0, "step": 0, "status": ["complete"] * k,
-             "stopped": [-1] * k, "frames": _Frames()}
+             "stopped": [-1] * k, "frames": _Frames(), "labels": labels0,
+             "stretch": curve0.speed}
     if resume and checkpoint is not None and checkpoint.is_file():
         state = _load_checkpoint(checkpoint, k, n)
-    else:
-        state["frames"].add(0.0, x0, np.full((k, n), np.nan))  # no tension before a step
+    else:  # no tension before the first step
+        state["frames"].add(0.0, x0, np.full((k, n), np.nan), labels0)
     frames: _Frames = state["frames"]
     history: list[Array] = state["history"]
     status: list[str] = state["status"]
     stopped: list[int] = state["stopped"]
+    physics = physics_for(state["labels"], state["stretch"])
 
     def advance(h: float, first: bool) -> Array:
         nonlocal history
@@ -154,14 +205,18 @@ def run_bim_ensemble(
         monitor(dt)
         state["step"] = 1
         if save_every == 1:
-            frames.add(dt, history[0], sigma)
+            frames.add(dt, history[0], sigma, state["labels"])
     while state["step"] < n_steps and any(s == "complete" for s in status):
         sigma = advance(dt, first=False)
         state["step"] += 1
         t = state["step"] * dt
         monitor(t)
         if state["step"] % save_every == 0 or state["step"] == n_steps:
-            frames.add(t, history[0], sigma)
+            frames.add(t, history[0], sigma, state["labels"])
+        if num.reparametrize_every and state["step"] % num.reparametrize_every == 0:
+            history, state["labels"] = _reparametrize(history, state["labels"])
+            state["stretch"] = curve_of(history[0]).speed
+            physics = physics_for(state["labels"], state["stretch"])
         if checkpoint is not None and state["step"] % num.checkpoint_every == 0:
             state["history"] = history
             _save_checkpoint(checkpoint, state)
@@ -169,7 +224,7 @@ def run_bim_ensemble(
             progress(state["step"] / n_steps)
     if progress is not None:
         progress(1.0)
-    return [_trajectory(configs[i], i, frames, physics, status[i], stopped[i]) for i in range(k)]
+    return [_trajectory(configs[i], i, frames, status[i], stopped[i]) for i in range(k)]
 
 
 def run_bim(
@@ -197,6 +252,9 @@ def _save_checkpoint(path: Path, state: dict) -> None:
             time=np.array(frames.time),
             positions=np.stack(frames.positions),
             tension=np.stack(frames.tension),
+            labels=np.stack(frames.labels),
+            current_labels=state["labels"],
+            stretch=state["stretch"],
         )
         fh.flush()
         os.fsync(fh.fileno())
@@ -207,13 +265,16 @@ def _load_checkpoint(path: Path, k: int, n: int) -> dict:
     with np.load(path) as data:
         if data["history0"].shape != (k, 2 * n):
             raise ValueError(f"checkpoint {path} does not match this configuration")
-        frames = _Frames(list(data["time"]), list(data["positions"]), list(data["tension"]))
+        frames = _Frames(list(data["time"]), list(data["positions"]), list(data["tension"]),
+                         list(data["labels"]))
         return {
             "history": [data["history0"].copy(), data["history1"].copy()],
             "h_prev": float(data["h_prev"]),
             "step": int(data["step"]),
             "status": [str(s) for s in data["status"]],
             "stopped": [int(s) for s in data["stopped"]],
+            "labels": data["current_labels"].copy(),
+            "stretch": data["stretch"].copy(),
             "frames": frames,
         }
 
@@ -231,30 +292,51 @@ def _radius_modes(curve: Curve, n_modes: int) -> tuple[Array, Array]:
         return a, b
 
 
-def _trajectory(config: Config, i: int, frames: _Frames, physics: Physics, status: str,
-                stopped: int) -> xr.Dataset:
+def _marked_point(pos: Array, labels: Array, cx: Array, cy: Array) -> Array:
+    """Polar angle of the material point with label 0 (mod 2 pi), unwrapped in time.
+
+    Linear between the two points whose labels bracket it; while the points are material
+    this is simply the point that started at polar angle 0.
+    """
+    n = labels.shape[-1]
+    phase = np.empty(labels.shape[0])
+    for j in range(labels.shape[0]):  # one frame at a time; output only
+        folded = np.mod(labels[j] + np.pi, 2 * np.pi) - np.pi
+        i = int(np.argmin(np.abs(folded)))
+        i2 = (i + 1) % n if folded[i] < 0 else (i - 1) % n
+        gap = np.mod(folded[i2] - folded[i] + np.pi, 2 * np.pi) - np.pi
+        w = 0.0 if folded[i] == 0.0 or gap == 0.0 else min(max(-folded[i] / gap, 0.0), 1.0)
+        x = (1 - w) * pos[j, i] + w * pos[j, i2]
+        y = (1 - w) * pos[j, n + i] + w * pos[j, n + i2]
+        phase[j] = np.arctan2(y - cy[j], x - cx[j])
+    return np.unwrap(phase)
+
+
+def _trajectory(config: Config, i: int, frames: _Frames, status: str, stopped: int
+                ) -> xr.Dataset:
     end = len(frames.time) if stopped < 0 else stopped
     pos = np.stack([p[i] for p in frames.positions[:end]])
+    labels = np.stack([lab[i] for lab in frames.labels[:end]])
     n = pos.shape[-1] // 2
     curve = Curve.from_points(pos[:, :n], pos[:, n:])
     n_modes = min(16, n // 2 - 1)
     a, b = _radius_modes(curve, n_modes)
     cx, cy = curve.centroid
-    marked = np.arctan2(pos[:, n] - cy, pos[:, 0] - cx)
     nt = pos.shape[0]
+    bending, curvature = _material([config] * nt, labels, curve.speed)
     return make_trajectory(
         np.array(frames.time[:end]),
         x=pos[:, :n],
         y=pos[:, n:],
-        bending=np.broadcast_to(physics.bending[i], (nt, n)),
-        spontaneous_curvature=np.broadcast_to(physics.curvature[i], (nt, n)),
+        bending=bending,
+        spontaneous_curvature=curvature,
         tension=np.stack([s[i] for s in frames.tension[:end]]),
         area=curve.area,
         length=curve.length,
         reduced_area=curve.reduced_area,
         inclination_angle=unwrap_inclination(curve.inclination_angle()),
         deformation=curve.deformation(),
-        material_phase=np.unwrap(marked),
+        material_phase=_marked_point(pos, labels, cx, cy),
         modes=np.arange(n_modes + 1),
         a=a,
         b=b,

@@ -16,6 +16,7 @@ also removes any drift of the length element left by earlier steps.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -65,6 +66,13 @@ def apply_filter(xs: Array, weights: Array) -> Array:
     return out.reshape(xs.shape)
 
 
+@lru_cache(maxsize=16)
+def _identity(n: int) -> Array:
+    eye = np.eye(n)
+    eye.setflags(write=False)
+    return eye
+
+
 def curve_of(xs: Array) -> Curve:
     n = xs.shape[-1] // 2
     return Curve.from_points(xs[..., :n], xs[..., n:])
@@ -81,7 +89,7 @@ def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float
     single = single_layer_matrix(curve)
     ops = membrane_operators(curve, physics.bending, physics.curvature, physics.capillary)
 
-    eye = np.eye(n2)
+    eye = _identity(n2)
     if np.all(lam == 1.0):
         a_op = np.broadcast_to(eye, (k, n2, n2))
     else:
@@ -91,13 +99,20 @@ def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float
     ux, uy = background_velocity(physics.flow, xs[:, :n], xs[:, n:], physics.width)
     u_inf = np.concatenate([ux, uy], axis=-1)
 
-    system = np.zeros((k, 3 * n, 3 * n))
-    system[:, :n2, :n2] = coef.gamma0 * a_op - dt * (single @ ops.bending)
-    system[:, :n2, n2:] = -dt * (single @ ops.tension)
+    system = np.empty((k, 3 * n, 3 * n))
+    # S @ blockdiag(K, K) = [S[:, :N] K, S[:, N:] K]: half the work of the full product.
+    np.matmul(single[:, :, :n], ops.bending_block, out=system[:, :n2, :n])
+    np.matmul(single[:, :, n:], ops.bending_block, out=system[:, :n2, n:n2])
+    system[:, :n2, :n2] *= -dt
+    system[:, :n2, :n2] += coef.gamma0 * a_op
+    np.matmul(single, ops.tension, out=system[:, :n2, n2:])
+    system[:, :n2, n2:] *= -dt
     system[:, n2:, :n2] = ops.stretch
+    system[:, n2:, n2:] = 0.0
     rhs = np.empty((k, 3 * n))
     hist = coef.combine(coef.explicit, history)
-    rhs[:, :n2] = (a_op @ hist[..., None])[..., 0] + dt * (
+    a_hist = hist if np.all(lam == 1.0) else (a_op @ hist[..., None])[..., 0]
+    rhs[:, :n2] = a_hist + dt * (
         u_inf + (single @ ops.bending_rhs[..., None])[..., 0]
     )
     rhs[:, n2:] = physics.stretch0
