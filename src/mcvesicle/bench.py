@@ -79,9 +79,9 @@ def bim_rows() -> list[Row]:
                  f"length err {np.max(np.abs(length / length[0] - 1)):.1e}"))
     for n in (32, 64, 128, 256):
         steps = 200 if n < 256 else 50
-        c = _shear_065(n, 0.01 * (steps + 1))
-        t_short = _best_of(lambda c=_shear_065(n, 0.01): run_bim(c), repeat=2)
-        t_long = _best_of(lambda c=c: run_bim(c), repeat=2)
+        short, long = _shear_065(n, 0.01), _shear_065(n, 0.01 * (steps + 1))
+        t_short = _best_of(lambda c=short: run_bim(c), repeat=2)
+        t_long = _best_of(lambda c=long: run_bim(c), repeat=2)
         rows.append((f"bim, time per step, N = {n}", f"{(t_long - t_short) / steps * 1e3:.2f} ms",
                      ""))
     # Ensemble of K = 64 at N = 32 against 64 single runs, 100 steps each.

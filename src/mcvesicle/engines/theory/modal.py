@@ -171,7 +171,7 @@ class ModalSystem:
         return ((self._n**2 - 1.0) * (a**2 + b**2)).sum(axis=-1)
 
     def integrate(self, y0: Array, t_eval: Array, rtol: float = 1e-10) -> Array:
-        """Integrate with an implicit Radau IIA scheme (the bending modes are stiff).
+        """Integrate with LSODA (switches to BDF when the bending modes make the system stiff).
 
         Returns the states at ``t_eval``, shape (len(t_eval), len(y0)).
         """

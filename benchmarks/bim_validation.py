@@ -1,0 +1,113 @@
+"""The boundary-integral engine's validation numbers quoted in docs/bim.md.
+
+Run: ``python benchmarks/bim_validation.py`` (a few minutes on one core). Every line is a
+measurement; the tests in tests/test_bim_engine.py assert bounds on the same quantities.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from threadpoolctl import threadpool_limits
+
+from mcvesicle.config import parse_config
+from mcvesicle.engines.bim.run import run_bim
+from mcvesicle.engines.theory import run_theory
+from mcvesicle.engines.theory.steady import (
+    critical_viscosity_ratio,
+    steady_deformation,
+    steady_inclination,
+)
+from mcvesicle.parameters import deformation_amplitude
+from mcvesicle.regimes import classify
+
+
+def bim(physics, numerics, **extra):
+    table = {"engine": "bim", "physics": physics,
+             "numerics": {"points": 32, "dt": 0.01, **numerics},
+             "output": {"save_every": 10}, **extra}
+    return run_bim(parse_config(table))
+
+
+def drift(ds, name):
+    v = ds[name].values
+    return float(np.max(np.abs(v / v[0] - 1)))
+
+
+def conservation() -> None:
+    print("## Area and length, R_A 0.65 ellipse, lambda 1, N 64, dt 0.01, t_end 10, SBDF2")
+    for ca in (10.0, 1.0):
+        for spacing in ("parameter", "arclength"):
+            ds = bim({"reduced_area": 0.65, "capillary": ca},
+                     {"points": 64, "t_end": 10.0, "spacing": spacing},
+                     initial={"kind": "ellipse"})
+            print(f"Ca {ca:g}, spacing {spacing}: area {drift(ds, 'area'):.2e}, "
+                  f"length {drift(ds, 'length'):.2e}, status {ds.attrs['status']}")
+
+
+def temporal_order() -> None:
+    print("## Temporal order (R_A 0.9, Ca 1, N 64, t = 1; error in X against dt/32)")
+    for order in (1, 2):
+        def final(dt, order=order):
+            ds = bim({"reduced_area": 0.9, "capillary": 1.0},
+                     {"points": 64, "dt": dt, "order": order, "t_end": 1.0})
+            return np.concatenate([ds["x"].values[-1], ds["y"].values[-1]])
+        ref = final(0.01 / 32)
+        errs = [float(np.max(np.abs(final(dt) - ref))) for dt in (0.02, 0.01, 0.005)]
+        rates = np.log2(np.array(errs[:-1]) / np.array(errs[1:]))
+        print(f"order {order}: errors {errs[0]:.2e} {errs[1]:.2e} {errs[2]:.2e}, "
+              f"rates {rates[0]:.2f} {rates[1]:.2f}")
+
+
+def closed_forms() -> None:
+    print("## Steady tank-treading against phieq and eqn:TaylorDeformConstB (lambda 1, Ca 1)")
+    for ra in (0.999, 0.995, 0.99):
+        ds = bim({"reduced_area": ra, "capillary": 1.0}, {"dt": 0.005, "t_end": 2.0})
+        phi, d = float(ds["inclination_angle"][-1]), float(ds["deformation"][-1])
+        omega = np.gradient(ds["material_phase"].values, ds["time"].values)[-5:].mean()
+        print(f"R_A {ra}: phi {phi:.6f} (theory {steady_inclination(ra, 1.0):.6f}, error "
+              f"{phi - steady_inclination(ra, 1.0):.2e}); D {d:.6f} (theory "
+              f"{steady_deformation(ra):.6f}, error {d - steady_deformation(ra):.2e}); "
+              f"material angular velocity {omega:.4f}")
+
+
+def critical_lambda() -> None:
+    print("## Tumbling threshold in lambda (Ca 10, t_end 40)")
+    for ra, lams, extra in (
+        (0.9, (5.0, 5.25, 5.5, 5.75), {}),
+        (0.66, (3.0, 3.25, 3.5, 3.75, 4.0), {"initial": {"kind": "ellipse"}}),
+    ):
+        numerics = {"t_end": 40.0}
+        if extra:
+            numerics |= {"points": 64, "spacing": "parameter"}
+        for lam in lams:
+            ds = bim({"reduced_area": ra, "viscosity_ratio": lam, "capillary": 10.0}, numerics,
+                     **extra)
+            s = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.5)
+            print(f"R_A {ra}, lambda {lam}: final angle {float(ds['inclination_angle'][-1]):.4f}"
+                  f", {s.regime}")
+        print(f"R_A {ra}: paper's critical lambda {critical_viscosity_ratio(ra):.3f}, "
+              f"Keller-Skalak-type 1/delta - 1 = {1 / deformation_amplitude(ra) - 1:.3f}")
+
+
+def fig3a() -> None:
+    print("## Fig. 3a case (eps 0.01, Q 3, lambda 1, C 1, M 2), tau in [0, 4 pi]")
+    for k in (0.8, 1.2):
+        paper = {"eps": 0.01, "Q": 3.0, "C": 1.0, "lambda": 1.0, "M": 2,
+                 "kappa_bar_over_C": k}
+        numerics = {"t_end": 4 * np.pi, "dt": 0.01}
+        full = run_bim(parse_config({"engine": "bim", "paper": paper,
+                                     "numerics": {**numerics, "points": 64},
+                                     "output": {"save_every": 5}}))
+        theory = run_theory(parse_config({"paper": paper, "numerics": numerics,
+                                          "output": {"save_every": 5}}))
+        rms = np.sqrt(np.mean((full["inclination_angle"].values
+                               - theory["inclination_angle"].values) ** 2))
+        s = classify(full["time"].values, full["inclination_angle"].values, discard=0.1)
+        print(f"kappa_bar/C {k}: {s.regime}, min angle {s.min_inclination_angle:.3f}, RMS "
+              f"difference from the theory {rms:.3f} rad, area drift {drift(full, 'area'):.1e}")
+
+
+if __name__ == "__main__":
+    with threadpool_limits(1):
+        for part in (conservation, temporal_order, closed_forms, fig3a, critical_lambda):
+            part()
