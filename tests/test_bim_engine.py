@@ -8,7 +8,13 @@ import pytest
 from mcvesicle.config import parse_config
 from mcvesicle.engines.bim.run import run_bim, run_bim_ensemble
 from mcvesicle.engines.theory import run_theory
-from mcvesicle.engines.theory.steady import steady_deformation, steady_inclination
+from mcvesicle.engines.theory.steady import (
+    deformation_from_modes,
+    inclination_from_modes,
+    second_order_shape,
+    steady_deformation,
+    steady_inclination,
+)
 from mcvesicle.geometry import Curve
 from mcvesicle.membrane import bending_energy
 from mcvesicle.parameters import deformation_amplitude
@@ -281,3 +287,33 @@ def test_m3_bending_supports_the_area_closure():
         misfit[closure] = np.max(np.abs(np.hypot(t["a"].values[:, 2], t["b"].values[:, 2]) - amp))
     assert misfit["area"] < 0.5 * misfit["paper"]
     assert relative_drift(full, "area") < 1e-4
+
+
+def test_second_order_steady_shape_matches_the_full_simulation():
+    """eqn:rhotwoeq: the cos 2theta, cos 4theta and mean-radius modes of the steady shape
+    agree with the theory's eps^2 rho^(2), with relative errors falling as R_A -> 1."""
+    rel = []
+    for ra in (0.999, 0.9995):
+        ds = run_bim(bim({"reduced_area": ra, "capillary": 1.0}, {"dt": 0.005, "t_end": 2.0}))
+        a = ds["a"].values[-1]
+        shape = second_order_shape(ra, 1.0, 1.0)
+        rel.append([abs(a[2] / shape.a2 - 1), abs(a[4] / shape.a4 - 1), abs(a[0] / shape.a0 - 1)])
+    rel = np.array(rel)
+    assert np.all(rel[1] < rel[0]) and np.all(rel[1] < 0.05), rel
+
+
+def test_incangle_and_taylor_deformation_against_the_inertia_tensor():
+    """eqn:incAngle (error O(eps^2)) and eqn:TaylorDeform (O(eps^3)) for a shape with first-
+    and second-order mode-2 parts, against the inertia tensor of the exact curve."""
+    errs = []
+    for eps in (0.02, 0.01):
+        a2, b2, a22, b22 = 0.6 * eps, 0.8 * eps, 0.5 * eps**2, -0.3 * eps**2
+        theta = 2 * np.pi * np.arange(256) / 256
+        r = 1 + (a2 + a22) * np.cos(2 * theta) + (b2 + b22) * np.sin(2 * theta)
+        curve = Curve.from_points(r * np.cos(theta), r * np.sin(theta))
+        errs.append((abs(float(curve.inclination_angle()) - inclination_from_modes(a2, b2, a22,
+                                                                                   b22)),
+                     abs(float(curve.deformation()) - deformation_from_modes(a2, b2, a22, b22))))
+    errs = np.array(errs)
+    assert errs[1, 0] / errs[0, 0] == pytest.approx(0.25, abs=0.06)
+    assert errs[1, 1] / errs[0, 1] < 0.2  # third order or better
