@@ -5,6 +5,7 @@ BLAS is limited to one thread, so the numbers are per core.
 
 from __future__ import annotations
 
+import os
 import platform
 import time
 from collections.abc import Callable
@@ -102,6 +103,17 @@ def bim_rows() -> list[Row]:
     return rows
 
 
+def _cpu() -> str:
+    try:
+        with open("/proc/cpuinfo", encoding="utf-8") as fh:
+            for line in fh:
+                if line.startswith("model name"):
+                    return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or "unknown cpu"
+
+
 def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim")) -> str:
     """All benchmarks as a Markdown table headed by the machine description."""
     with threadpool_limits(1):
@@ -111,7 +123,7 @@ def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim")) -> str:
         if "bim" in engines:
             rows += bim_rows()
     lines = [
-        f"machine: {platform.machine()}, {platform.processor() or 'unknown cpu'}, "
+        f"machine: {platform.machine()}, {_cpu()}, {os.cpu_count()} cores, "
         f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "
         f"numpy {np.__version__}, one BLAS thread",
         "",
