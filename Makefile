@@ -18,7 +18,7 @@ $(VENV)/.installed-dev: pyproject.toml | $(BIN)/activate
 	touch $@ $(VENV)/.installed
 
 demo: $(VENV)/.installed
-	$(BIN)/mcvesicle demo --out results
+	$(BIN)/mcvesicle reproduce --quick --out results
 
 test: $(VENV)/.installed-dev
 	$(BIN)/ruff check src tests benchmarks
