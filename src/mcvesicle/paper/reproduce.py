@@ -24,7 +24,14 @@ from ..engines.bim.run import run_bim_ensemble
 from ..engines.theory.steady import steady_deformation, steady_inclination
 from ..io import write_trajectory
 from ..parameters import reduced_area_from_eps
-from ..plots import plot_inclination, plot_snapshots
+from ..plots import (
+    plot_angle_histories,
+    plot_inclination,
+    plot_phase_diagram,
+    plot_snapshots,
+    plot_steady_comparison,
+    write_movie,
+)
 from ..plots.style import plt
 from ..regimes import classify
 from ..simulate import run
@@ -109,19 +116,9 @@ def fig2(out: Path, res: Resolution) -> Panel:
     ra = np.array([reduced_area_from_eps(e, 3.0) for e in fine])
     d_th = np.array([steady_deformation(r) for r in ra])
     phi_th = np.array([steady_inclination(r, 1.0) for r in ra])
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(8.5, 3.4))
-    a1.plot(fine, d_th, "k-", label="theory (eqn:TaylorDeformConstB)")
-    a1.plot(eps, d_sim, "o", label="boundary integrals")
-    a1.set_xlabel(r"$\epsilon$ ($Q = 3$)")
-    a1.set_ylabel("steady deformation $D$")
-    a2.plot(fine, phi_th / np.pi, "k-", label="theory (phieq)")
-    a2.plot(eps, phi_sim / np.pi, "o", label="boundary integrals")
-    a2.set_xlabel(r"$\epsilon$ ($Q = 3$)")
-    a2.set_ylabel(r"steady inclination $\phi/\pi$")
-    for a in (a1, a2):
-        a.legend(fontsize=8)
-    fig.suptitle(r"Fig. 2: uniform membrane, $\lambda = 1$, $\mathcal{C} = 1$", fontsize=10)
-    fig.tight_layout()
+    fig = plot_steady_comparison(eps, d_sim, phi_sim, d_th, phi_th, theory_eps=fine,
+                                 title=r"Fig. 2: uniform membrane, $\lambda = 1$, "
+                                 r"$\mathcal{C} = 1$ (symbols: boundary integrals)")
     image = _save(fig, out / "fig2.png")
     th_d = np.array([steady_deformation(reduced_area_from_eps(e, 3.0)) for e in eps])
     th_phi = np.array([steady_inclination(reduced_area_from_eps(e, 3.0), 1.0) for e in eps])
@@ -177,6 +174,50 @@ def fig3a_fig4(out: Path, res: Resolution) -> tuple[Panel, Panel, dict[float, xr
     return p3a, p4, sims
 
 
+def fig3b(out: Path, res: Resolution, scheduler: str | None = None) -> Panel:
+    """Fig. 3b: minimum inclination angle over (eps, kappa_bar/C), simulation sweep on Dask."""
+    from ..sweep import parse_sweep, run_sweep
+
+    start = time.perf_counter()
+    spec = parse_sweep({
+        "base": {
+            "engine": "bim",
+            "paper": {"eps": 0.01, "Q": 3.0, "C": 1.0, "lambda": 1.0, "M": 2,
+                      "kappa_bar_over_C": 1.0},
+            "initial": {"kind": "ellipse"},
+            "numerics": {"points": res.points, "dt": res.dt, "t_end": 4 * np.pi},
+            "output": {"save_every": 10},
+        },
+        "axes": {"paper.eps": list(res.fig3b_eps),
+                 "paper.kappa_bar_over_C": list(res.fig3b_kappa)},
+    })
+    summary = run_sweep(spec, out / "fig3b_sweep", scheduler=scheduler)
+    fig = plot_phase_diagram(summary, "paper.eps", "paper.kappa_bar_over_C",
+                             title=r"Fig. 3b: $\min_t \phi/\pi$, boundary integrals, "
+                             r"$\lambda = 1$, $Q = 3$, $M = 2$")
+    image = _save(fig, out / "fig3b.png")
+    findings = []
+    regime = summary["regime"].values.astype(str)
+    eps = summary["paper.eps"].values
+    kap = summary["paper.kappa_bar_over_C"].values
+    for e in res.fig3b_eps:
+        rows = np.isclose(eps, e)
+        tumbling = kap[rows & (regime == "tumbling")]
+        swinging = kap[rows & (regime != "tumbling")]
+        edge = (f"swings up to {swinging.max():g}, tumbles from {tumbling.min():g}"
+                if tumbling.size and swinging.size else
+                ("tumbles throughout" if tumbling.size else "never tumbles"))
+        findings.append(f"eps = {e:g}: {edge}")
+    failed = int(np.sum(summary["status"].values.astype(str) != "complete"))
+    findings.append(f"{summary.sizes['run']} runs, {failed} failed; paper: the tumbling region "
+                    "starts near kappa_bar/C = 1 for small eps and lower for larger eps")
+    return Panel("fig3b", "Fig. 3b: minimum inclination angle (phase diagram)", image,
+                 f"eps in {list(res.fig3b_eps)}, kappa_bar/C in {list(res.fig3b_kappa)}, "
+                 f"lambda = 1, Q = 3, C = 1, M = 2, N = {res.points}, dt = {res.dt}, "
+                 "t_end = 4 pi, initial ellipse at pi/4; local Dask cluster",
+                 findings, time.perf_counter() - start)
+
+
 def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Dataset]]]:
     """Fig. 6: angle histories for M = 1..8, eps = 0.1, lambda 1, three amplitudes."""
     start = time.perf_counter()
@@ -191,25 +232,32 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
     by_k: dict[float, dict[int, xr.Dataset]] = {k: {} for k in amplitudes}
     for i, ds in enumerate(runs):
         by_k[amplitudes[i // 8]][i % 8 + 1] = ds
-    fig, axes = plt.subplots(1, 3, figsize=(12, 3.6), sharey=True)
-    findings = []
-    for ax, k in zip(axes, amplitudes, strict=True):
+    findings, images = [], []
+    outcome: dict[tuple[float, int], str] = {}
+    for label, k in zip("abc", amplitudes, strict=True):
         regimes = []
         for m, ds in by_k[k].items():
-            ax.plot(ds["time"].values, ds["inclination_angle"].values / np.pi, label=f"M={m}",
-                    lw=1.2)
-            s = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.3)
-            regimes.append(f"M{m} {s.regime}")
-        ax.set_title(rf"$\bar\kappa/\mathcal{{C}}$ = {k:g}", fontsize=10)
-        ax.set_xlabel(r"strain $\tau$")
-        findings.append(f"kappa_bar/C = {k:g}: " + ", ".join(regimes))
-    axes[0].set_ylabel(r"$\phi/\pi$")
-    axes[0].set_ylim(-1.5, 0.6)
-    axes[-1].legend(fontsize=7, ncol=2, loc="lower left")
-    fig.suptitle(r"Fig. 6: $\epsilon = 0.1$ ($R_A = 0.865$), $\lambda = 1$, simulation",
-                 fontsize=10)
-    fig.tight_layout()
-    image = _save(fig, out / "fig6.png")
+            c = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.3)
+            amp = "" if c.regime == "tumbling" else f" ({c.amplitude:.2f} rad)"
+            regimes.append(f"M{m} {c.regime}{amp}")
+            outcome[(k, m)] = c.regime
+        findings.append(f"kappa_bar/C = {k:g}: " + ", ".join(regimes)
+                        + " (in brackets: half the peak-to-peak swing)")
+        fig = plot_angle_histories(
+            by_k[k], title=rf"Fig. 6({label}): $\bar\kappa/\mathcal{{C}}$ = {k:g}, "
+            r"$\epsilon = 0.1$ ($R_A = 0.865$), $\lambda = 1$, simulation")
+        images.append(_save(fig, out / f"fig6{label}.png"))
+    image = images[0]
+    findings.append("panels (b), (c): " + ", ".join(p.name for p in images[1:]))
+    m2 = all(outcome[(k, 2)] == "tumbling" for k in amplitudes)
+    m4 = outcome[(2.0, 4)] != "tumbling" and outcome[(4.0, 4)] == "tumbling"
+    odd = sorted({outcome[(k, m)] for k in amplitudes for m in (1, 3, 5, 7)})
+    findings.append(
+        f"paper: M = 2 tumbles at all three amplitudes - {'reproduced' if m2 else 'NOT reproduced'}"
+        f"; M = 4 swings at 2 and tumbles at 4 - {'reproduced' if m4 else 'NOT reproduced'}"
+        f"; odd M do not swing - here: {', '.join(odd)}. The paper does not give C, which sets "
+        "the bending amplitude eps kappa_bar = eps C (kappa_bar/C) and so the mode mixing at "
+        "eps = 0.1; these runs take C = 1 (Ca = 0.1).")
     return Panel("fig6", "Fig. 6: inclination angle for M = 1..8", image,
                  f"eps = 0.1, Q = 3, lambda = 1, C = 1, N = 64, dt = {res.dt}, "
                  f"t_end = {res.fig6_t_end}", findings, time.perf_counter() - start), by_k
@@ -269,7 +317,7 @@ def write_report(out: Path, panels: list[Panel], validation: list[tuple[str, str
 
 
 def reproduce(out: Path, quick: bool = True, progress: Progress | None = None,
-              errata: Path | None = None) -> Path:
+              errata: Path | None = None, scheduler: str | None = None) -> Path:
     """Recompute the paper's figures into ``out`` and write ``out/report.html``."""
     res = QUICK if quick else FULL
     out.mkdir(parents=True, exist_ok=True)
@@ -288,6 +336,9 @@ def reproduce(out: Path, quick: bool = True, progress: Progress | None = None,
     p3a, p4, sims = fig3a_fig4(out, res)
     panels += [p3a, p4]
     validation += [("Fig. 3a", f, "modal equations") for f in p3a.findings]
+
+    say("Fig. 3b (phase diagram: a sweep of simulations on a local Dask cluster)")
+    panels.append(fig3b(out, res, scheduler))
 
     say("Fig. 5 (theory)")
     t5 = time.perf_counter()
@@ -312,10 +363,6 @@ def reproduce(out: Path, quick: bool = True, progress: Progress | None = None,
 
 
 def _movies(out: Path, sims: dict[float, xr.Dataset], panels: list[Panel]) -> None:
-    try:
-        from ..plots.movie import write_movie
-    except ImportError:  # the movie module is optional at this stage
-        return
     for k, ds in sims.items():
         path = write_movie(ds, out / f"movie_fig3a_kappa{k:g}.mp4", magnify=8.0,
                            title=rf"$\bar\kappa/\mathcal{{C}}$ = {k:g}")

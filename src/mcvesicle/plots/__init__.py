@@ -1,6 +1,22 @@
-"""Figures from trajectories (matplotlib, no display needed)."""
+"""Figures and movies from trajectories and sweep summaries (matplotlib, no display needed)."""
 
 from .angle import plot_deformation, plot_inclination
+from .histories import plot_angle_histories, plot_steady_comparison
+from .movie import MovieError, write_movie
+from .phase import PhaseGrid, SummaryError, load_summary, phase_grid, plot_phase_diagram
 from .shapes import plot_snapshots
 
-__all__ = ["plot_deformation", "plot_inclination", "plot_snapshots"]
+__all__ = [
+    "MovieError",
+    "PhaseGrid",
+    "SummaryError",
+    "load_summary",
+    "phase_grid",
+    "plot_angle_histories",
+    "plot_deformation",
+    "plot_inclination",
+    "plot_phase_diagram",
+    "plot_snapshots",
+    "plot_steady_comparison",
+    "write_movie",
+]
