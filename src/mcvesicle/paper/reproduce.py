@@ -46,10 +46,11 @@ class Panel:
 
     name: str
     title: str
-    image: Path
+    images: list[Path]
     parameters: str
     findings: list[str] = field(default_factory=list)
     seconds: float = 0.0
+    movies: list[str] = field(default_factory=list)
 
 
 @dataclass
@@ -124,7 +125,7 @@ def fig2(out: Path, res: Resolution) -> Panel:
     th_phi = np.array([steady_inclination(reduced_area_from_eps(e, 3.0), 1.0) for e in eps])
     findings = [f"eps = {e:g}: D {ds:.4f} vs {td:.4f}, phi {ps:.4f} vs {tp:.4f} rad"
                 for e, ds, td, ps, tp in zip(eps, d_sim, th_d, phi_sim, th_phi, strict=True)]
-    return Panel("fig2", "Fig. 2: steady deformation and inclination angle", image,
+    return Panel("fig2", "Fig. 2: steady deformation and inclination angle", [image],
                  f"lambda = 1, Q = 3, C = 1 (Ca = eps), kappa = 0; N = {res.points} "
                  f"(64 and an ellipse below R_A 0.9), dt = {res.dt}, t_end = 8",
                  findings, time.perf_counter() - start)
@@ -159,7 +160,7 @@ def fig3a_fig4(out: Path, res: Resolution) -> tuple[Panel, Panel, dict[float, xr
     image = _save(fig, out / "fig3a.png")
     params = (f"eps = 0.01, Q = 3 (R_A = 0.99865), lambda = 1, C = 1, M = 2; "
               f"N = {res.points}, dt = {res.dt}")
-    p3a = Panel("fig3a", "Fig. 3a: inclination angle, simulation and theory", image, params,
+    p3a = Panel("fig3a", "Fig. 3a: inclination angle, simulation and theory", [image], params,
                 findings, time.perf_counter() - start)
     start = time.perf_counter()
     images = []
@@ -167,9 +168,9 @@ def fig3a_fig4(out: Path, res: Resolution) -> tuple[Panel, Panel, dict[float, xr
         f = plot_snapshots(sims[k], np.linspace(0, 2 * np.pi, 7), magnify=8.0,
                            title=rf"$\bar\kappa/\mathcal{{C}}$ = {k:g} ({name}), simulation")
         images.append(_save(f, out / f"fig4_{name}.png"))
-    p4 = Panel("fig4", "Fig. 4: snapshots coloured by bending stiffness", images[0],
-               params + "; the line joins the two softest points",
-               [f"second panel: {images[1].name}"], time.perf_counter() - start)
+    p4 = Panel("fig4", "Fig. 4: snapshots coloured by bending stiffness", images,
+               params + "; the line joins the two softest points", [],
+               time.perf_counter() - start)
     p4.findings.insert(0, "softer (lighter) regions sit at the ends of the long axis")
     return p3a, p4, sims
 
@@ -193,7 +194,7 @@ def fig3b(out: Path, res: Resolution, scheduler: str | None = None) -> Panel:
     })
     summary = run_sweep(spec, out / "fig3b_sweep", scheduler=scheduler)
     fig = plot_phase_diagram(summary, "paper.eps", "paper.kappa_bar_over_C",
-                             title=r"Fig. 3b: $\min_t \phi/\pi$, boundary integrals, "
+                             title=r"Fig. 3b: $\phi_{\min}/\pi$ from boundary integrals, "
                              r"$\lambda = 1$, $Q = 3$, $M = 2$")
     image = _save(fig, out / "fig3b.png")
     findings = []
@@ -211,7 +212,7 @@ def fig3b(out: Path, res: Resolution, scheduler: str | None = None) -> Panel:
     failed = int(np.sum(summary["status"].values.astype(str) != "complete"))
     findings.append(f"{summary.sizes['run']} runs, {failed} failed; paper: the tumbling region "
                     "starts near kappa_bar/C = 1 for small eps and lower for larger eps")
-    return Panel("fig3b", "Fig. 3b: minimum inclination angle (phase diagram)", image,
+    return Panel("fig3b", "Fig. 3b: minimum inclination angle (phase diagram)", [image],
                  f"eps in {list(res.fig3b_eps)}, kappa_bar/C in {list(res.fig3b_kappa)}, "
                  f"lambda = 1, Q = 3, C = 1, M = 2, N = {res.points}, dt = {res.dt}, "
                  "t_end = 4 pi, initial ellipse at pi/4; local Dask cluster",
@@ -227,7 +228,8 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
         for m in range(1, 9):
             paper = {"eps": 0.1, "Q": 3.0, "C": 1.0, "lambda": 1.0, "M": m,
                      "kappa_bar_over_C": k}
-            configs.append(_bim(paper, res, res.fig6_t_end, save_every=10, points=64))
+            every = max(1, round(res.fig6_t_end / res.dt / 200))  # ~200 frames per run
+            configs.append(_bim(paper, res, res.fig6_t_end, save_every=every, points=64))
     runs = run_bim_ensemble(configs)
     by_k: dict[float, dict[int, xr.Dataset]] = {k: {} for k in amplitudes}
     for i, ds in enumerate(runs):
@@ -247,8 +249,6 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
             by_k[k], title=rf"Fig. 6({label}): $\bar\kappa/\mathcal{{C}}$ = {k:g}, "
             r"$\epsilon = 0.1$ ($R_A = 0.865$), $\lambda = 1$, simulation")
         images.append(_save(fig, out / f"fig6{label}.png"))
-    image = images[0]
-    findings.append("panels (b), (c): " + ", ".join(p.name for p in images[1:]))
     m2 = all(outcome[(k, 2)] == "tumbling" for k in amplitudes)
     m4 = outcome[(2.0, 4)] != "tumbling" and outcome[(4.0, 4)] == "tumbling"
     odd = sorted({outcome[(k, m)] for k in amplitudes for m in (1, 3, 5, 7)})
@@ -258,7 +258,7 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
         f"; odd M do not swing - here: {', '.join(odd)}. The paper does not give C, which sets "
         "the bending amplitude eps kappa_bar = eps C (kappa_bar/C) and so the mode mixing at "
         "eps = 0.1; these runs take C = 1 (Ca = 0.1).")
-    return Panel("fig6", "Fig. 6: inclination angle for M = 1..8", image,
+    return Panel("fig6", "Fig. 6: inclination angle for M = 1..8", images,
                  f"eps = 0.1, Q = 3, lambda = 1, C = 1, N = 64, dt = {res.dt}, "
                  f"t_end = {res.fig6_t_end}", findings, time.perf_counter() - start), by_k
 
@@ -291,9 +291,12 @@ def write_report(out: Path, panels: list[Panel], validation: list[tuple[str, str
         "reduced-order modal equations (errata fixed). Simulation: boundary integrals.</p>",
     ]
     for p in panels:
-        parts.append(f"<h2>{html.escape(p.title)}</h2>{_embed(p.image)}")
+        parts.append(f"<h2>{html.escape(p.title)}</h2>" + "".join(_embed(i) for i in p.images))
         parts.append(f"<p><b>Parameters:</b> {html.escape(p.parameters)}. "
                      f"<b>Time:</b> {p.seconds:.1f} s.</p>")
+        if p.movies:
+            parts.append("<p><b>Movies:</b> " + ", ".join(
+                f'<a href="{html.escape(m)}">{html.escape(m)}</a>' for m in p.movies) + "</p>")
         if p.findings:
             parts.append("<ul>" + "".join(f"<li>{html.escape(f)}</li>" for f in p.findings)
                          + "</ul>")
@@ -317,9 +320,13 @@ def write_report(out: Path, panels: list[Panel], validation: list[tuple[str, str
 
 
 def reproduce(out: Path, quick: bool = True, progress: Progress | None = None,
-              errata: Path | None = None, scheduler: str | None = None) -> Path:
-    """Recompute the paper's figures into ``out`` and write ``out/report.html``."""
-    res = QUICK if quick else FULL
+              errata: Path | None = None, scheduler: str | None = None,
+              resolution: Resolution | None = None) -> Path:
+    """Recompute the paper's figures into ``out`` and write ``out/report.html``.
+
+    ``resolution`` overrides the quick/full presets (the tests use a tiny one).
+    """
+    res = resolution or (QUICK if quick else FULL)
     out.mkdir(parents=True, exist_ok=True)
     say = progress or (lambda message: None)
     start = time.perf_counter()
@@ -344,7 +351,7 @@ def reproduce(out: Path, quick: bool = True, progress: Progress | None = None,
     t5 = time.perf_counter()
     fig5(out)
     panels.append(Panel("fig5", "Fig. 5: the theory across the threshold",
-                        out / "fig5_theory.png",
+                        [out / "fig5_theory.png"],
                         "eps = 0.01, Q = 3, lambda = 1, M = 2, kappa_bar/C from 0.8 to 1.2",
                         ["the threshold 1 + mu/4 = 1.03 uses the corrected prefactor "
                          "(erratum E2)"], time.perf_counter() - t5))
@@ -355,15 +362,16 @@ def reproduce(out: Path, quick: bool = True, progress: Progress | None = None,
 
     if res.movies:
         say("movies (M1-M3: Fig. 3a cases)")
-        _movies(out, sims, panels)
+        _movies(out, sims, p3a)
 
     rows = errata_rows(errata) if errata is not None else []
     return write_report(out, panels, validation, rows, "quick" if quick else "full",
                         time.perf_counter() - start)
 
 
-def _movies(out: Path, sims: dict[float, xr.Dataset], panels: list[Panel]) -> None:
+def _movies(out: Path, sims: dict[float, xr.Dataset], panel: Panel) -> None:
+    """Movies M1-M3: the Fig. 3a simulations, membrane coloured by stiffness."""
     for k, ds in sims.items():
         path = write_movie(ds, out / f"movie_fig3a_kappa{k:g}.mp4", magnify=8.0,
                            title=rf"$\bar\kappa/\mathcal{{C}}$ = {k:g}")
-        panels[-1].findings.append(f"movie: {Path(path).name}")
+        panel.movies.append(Path(path).name)

@@ -1,0 +1,26 @@
+"""The reproduction report end to end, at a tiny resolution (structure and the Fig. 3a regimes)."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+from mcvesicle.paper.reproduce import Resolution, reproduce
+
+TINY = Resolution(points=32, dt=0.02, fig2_eps=(0.01, 0.1), fig6_t_end=1.0,
+                  fig3b_eps=(0.01, 0.05), fig3b_kappa=(0.8, 1.2), movies=True)
+ERRATA = Path(__file__).resolve().parents[1] / "docs" / "errata.md"
+
+
+def test_report_has_every_figure_table_and_movie(tmp_path: Path) -> None:
+    report = reproduce(tmp_path, resolution=TINY, errata=ERRATA)
+    text = report.read_text(encoding="utf-8")
+    for title in ("Fig. 2", "Fig. 3a", "Fig. 3b", "Fig. 4", "Fig. 5", "Fig. 6"):
+        assert f"<h2>{title}" in text
+    assert len(re.findall(r'<img src="data:image/png;base64,', text)) == 9  # Figs. 2, 3a, 3b, 5 (one each), 4 (two) and 6 (three)
+    assert text.count("<tr><td>E") >= 8  # the errata table
+    assert "swinging (paper: swinging)" in text and "tumbling (paper: tumbling)" in text
+    for movie in ("movie_fig3a_kappa0.8.mp4", "movie_fig3a_kappa1.2.mp4"):
+        assert (tmp_path / movie).stat().st_size > 1000
+    summary = tmp_path / "fig3b_sweep" / "summary.nc"
+    assert summary.is_file() and len(list((tmp_path / "fig3b_sweep" / "runs").glob("*.nc"))) == 4
