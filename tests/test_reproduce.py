@@ -1,4 +1,4 @@
-"""The reproduction report end to end, at a tiny resolution (structure and the Fig. 3a regimes)."""
+"""The reproduction report end to end, at a tiny resolution: structure, Fig. 3a regimes."""
 
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ def test_report_has_every_figure_table_and_movie(tmp_path: Path) -> None:
     text = report.read_text(encoding="utf-8")
     for title in ("Fig. 2", "Fig. 3a", "Fig. 3b", "Fig. 4", "Fig. 5", "Fig. 6"):
         assert f"<h2>{title}" in text
-    assert len(re.findall(r'<img src="data:image/png;base64,', text)) == 9  # Figs. 2, 3a, 3b, 5 (one each), 4 (two) and 6 (three)
+    # Figs. 2, 3a, 3b and 5 have one image each, Fig. 4 two and Fig. 6 three.
+    assert len(re.findall(r'<img src="data:image/png;base64,', text)) == 9
     assert text.count("<tr><td>E") >= 8  # the errata table
     assert "swinging (paper: swinging)" in text and "tumbling (paper: tumbling)" in text
     for movie in ("movie_fig3a_kappa0.8.mp4", "movie_fig3a_kappa1.2.mp4"):

@@ -128,30 +128,49 @@ def config_expand(config: Path) -> None:
 
 @app.command()
 def plot(
-    trajectory: Path,
+    trajectory: Annotated[
+        Path, typer.Argument(help="Trajectory FILE.nc; for --kind phase a sweep DIR or summary.")
+    ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Figure to write (.png or .pdf).")],
-    kind: Annotated[str, typer.Option(help="angle | deformation | snapshots")] = "angle",
+    kind: Annotated[
+        str, typer.Option(help="angle | deformation | snapshots | phase")
+    ] = "angle",
+    x: Annotated[
+        str | None, typer.Option("--x", help="phase: horizontal sweep axis (default: first).")
+    ] = None,
+    y: Annotated[
+        str | None, typer.Option("--y", help="phase: vertical sweep axis (default: second).")
+    ] = None,
+    value: Annotated[
+        str, typer.Option("--value", help="phase: summary variable to colour by.")
+    ] = "min_inclination_angle",
 ) -> None:
-    """Plot a trajectory file."""
+    """Plot a trajectory file, or the phase diagram of a sweep (--kind phase)."""
     from .io import read_trajectory
     from .plots import plot_deformation, plot_inclination, plot_snapshots
+    from .plots.phase import plot_sweep_phase
     from .plots.style import plt
 
-    kinds = ("angle", "deformation", "snapshots")
+    kinds = ("angle", "deformation", "snapshots", "phase")
     if kind not in kinds:
         _fail(f"--kind: expected one of {', '.join(kinds)}, got '{kind}'")
     if out.suffix not in (".png", ".pdf", ".svg"):
         _fail(f"--out: expected a .png, .pdf or .svg file, got '{out}'")
+    if kind != "phase" and (x is not None or y is not None):
+        _fail("--x/--y: only for --kind phase")
     with _user_errors():
-        ds = read_trajectory(trajectory)
-        if kind == "angle":
-            fig = plot_inclination([ds], [trajectory.stem])
-        elif kind == "deformation":
-            fig = plot_deformation([ds], [trajectory.stem])
+        if kind == "phase":
+            fig = plot_sweep_phase(trajectory, x, y, value)
         else:
-            t = ds["time"].values
-            fractions = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
-            fig = plot_snapshots(ds, [t[0] + f * (t[-1] - t[0]) for f in fractions])
+            ds = read_trajectory(trajectory)
+            if kind == "angle":
+                fig = plot_inclination([ds], [trajectory.stem])
+            elif kind == "deformation":
+                fig = plot_deformation([ds], [trajectory.stem])
+            else:
+                t = ds["time"].values
+                fractions = (0.0, 0.2, 0.4, 0.6, 0.8, 1.0)
+                fig = plot_snapshots(ds, [t[0] + f * (t[-1] - t[0]) for f in fractions])
         out.parent.mkdir(parents=True, exist_ok=True)
         fig.savefig(out)
         plt.close(fig)
@@ -159,23 +178,64 @@ def plot(
 
 
 @app.command()
-def demo(
-    out: Annotated[Path, typer.Option("--out", "-o", help="Folder for the results.")] = Path(
-        "results"
-    ),
+def movie(
+    trajectory: Annotated[Path, typer.Argument(help="Trajectory file (.nc).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Movie to write (.mp4 or .gif).")],
+    fps: Annotated[float, typer.Option(help="Frames per second.")] = 20.0,
+    every: Annotated[int, typer.Option(help="Use every n-th saved time.")] = 1,
+    magnify: Annotated[
+        float, typer.Option(help="Magnify the radius deviation from 1 (nearly round shapes).")
+    ] = 1.0,
+    title: Annotated[str | None, typer.Option(help="Title above the frames.")] = None,
+    quiet: Quiet = False,
 ) -> None:
-    """The main job: the theory figure of the paper's Fig. 5 and a swing/tumble example."""
-    from .paper.theory_figures import fig5, swing_tumble
+    """Render a trajectory as a movie: membrane coloured by B/<B>, a marked material point.
 
+    An .mp4 needs ffmpeg (from imageio-ffmpeg); without it a .gif is written beside it.
+    """
+    from .io import read_trajectory
+    from .plots.movie import MOVIE_SUFFIXES, write_movie
+
+    if out.suffix.lower() not in MOVIE_SUFFIXES:
+        _fail(f"--out: expected a .mp4 or .gif file, got '{out}'")
+    if not fps > 0 or fps == float("inf"):
+        _fail(f"--fps: must be a positive number, got {fps}")
+    if every < 1:
+        _fail(f"--every: must be at least 1, got {every}")
+    if not magnify > 0 or magnify == float("inf"):
+        _fail(f"--magnify: must be a positive number, got {magnify}")
+    with _user_errors():
+        ds = read_trajectory(trajectory)
+        with _progress(f"movie {out.name}", quiet) as progress:
+            written = write_movie(ds, out, fps=fps, every=every, magnify=magnify, title=title,
+                                  progress=progress)
+    note = "" if written.suffix == out.suffix else " (no ffmpeg found: wrote a GIF instead)"
+    typer.echo(f"{written}{note}", err=True)
+
+
+OutDir = Annotated[Path, typer.Option("--out", "-o", help="Folder for the results.")]
+
+
+@app.command()
+def reproduce(
+    out: OutDir = Path("results"),
+    quick: Annotated[bool, typer.Option("--quick", help="Coarser, a few minutes.")] = False,
+) -> None:
+    """Recompute every figure of the paper (theory and simulation) and write report.html."""
+    from .paper.reproduce import reproduce as build
+
+    errata = Path(__file__).resolve().parents[2] / "docs" / "errata.md"
     with _user_errors():
         start = time.perf_counter()
-        typer.echo("Fig. 5 (theory) ...", err=True)
-        fig5(out)
-        typer.echo("swinging and tumbling (Figs. 3a/4, theory) ...", err=True)
-        regimes = swing_tumble(out)
-    for k, regime in regimes.items():
-        typer.echo(f"kappa_bar/C = {k}: {regime}")
-    typer.echo(f"results in {out}/ ({time.perf_counter() - start:.1f} s)")
+        report = build(out, quick=quick, errata=errata,
+                       progress=lambda message: typer.echo(message + " ...", err=True))
+    typer.echo(f"{report} ({time.perf_counter() - start:.0f} s)")
+
+
+@app.command()
+def demo(out: OutDir = Path("results")) -> None:
+    """The main job: the paper reproduced in quick mode (``reproduce --quick``)."""
+    reproduce(out=out, quick=True)
 
 
 @app.command()
@@ -189,6 +249,62 @@ def bench(
     typer.echo(table)
     if out is not None:
         out.write_text(table + "\n", encoding="utf-8")
+
+
+@app.command()
+def sweep(
+    sweep_file: Annotated[Path, typer.Argument(metavar="SWEEP.toml", help="The sweep file.")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Sweep folder (runs/, summary.nc).")],
+    scheduler: Annotated[
+        str | None,
+        typer.Option(help="Address of a running Dask scheduler, e.g. tcp://HOST:8786."),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="Workers of the local cluster (default: cores).")
+    ] = None,
+    quiet: Quiet = False,
+) -> None:
+    """Run every configuration of a sweep grid and write its summary table.
+
+    Complete runs in --out are skipped and failed ones retried, so an interrupted sweep
+    continues where it stopped when the same command is run again. Exit status 1 if any
+    run failed.
+    """
+    from .sweep import format_progress, load_sweep, run_sweep
+
+    if workers is not None and workers < 1:
+        _fail(f"--workers: need at least 1, got {workers}")
+    if workers is not None and scheduler is not None:
+        _fail("--workers: applies only to the local cluster, not with --scheduler")
+    with _user_errors():
+        spec = load_sweep(sweep_file)
+    live = not quiet and sys.stderr.isatty()
+    shown = [0]  # length of the line on screen, to blank what a shorter line leaves
+
+    def show(done: int, failed: int, remaining: int) -> None:
+        if live:
+            line = format_progress(done, failed, remaining)
+            sys.stderr.write("\r" + line.ljust(shown[0]))
+            sys.stderr.flush()
+            shown[0] = len(line)
+
+    start = time.perf_counter()
+    try:
+        with _user_errors():
+            summary = run_sweep(spec, out, scheduler=scheduler, workers=workers, progress=show)
+    finally:
+        if live:
+            sys.stderr.write("\n")
+    status = [str(s) for s in summary["status"].values]
+    failed = [i for i, s in enumerate(status) if s != "complete"]
+    if not quiet:
+        for i in failed:
+            typer.echo(f"{summary['file'].values[i]}: {status[i]}", err=True)
+        typer.echo(f"{out / 'summary.nc'}: {len(status)} runs, {len(status) - len(failed)} "
+                   f"complete, {len(failed)} failed, {time.perf_counter() - start:.1f} s",
+                   err=True)
+    if failed:
+        raise typer.Exit(1)
 
 
 def _version(value: bool) -> None:

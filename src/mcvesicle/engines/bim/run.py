@@ -98,8 +98,11 @@ def _check_ensemble(configs: Sequence[Config]) -> None:
         for name in SHARED_NUMERICS:
             if getattr(c.numerics, name) != getattr(first, name):
                 raise ValueError(f"ensemble members differ in numerics.{name}")
-        if c.physics.flow != configs[0].physics.flow or c.output != configs[0].output:
-            raise ValueError("ensemble members differ in physics.flow or [output]")
+        for name in ("flow", "channel_width"):
+            if getattr(c.physics, name) != getattr(configs[0].physics, name):
+                raise ValueError(f"ensemble members differ in physics.{name}")
+        if c.output != configs[0].output:
+            raise ValueError("ensemble members differ in [output]")
 
 
 def run_bim_ensemble(
