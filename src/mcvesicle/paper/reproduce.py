@@ -62,6 +62,8 @@ class Resolution:
     fig3b_eps: tuple[float, ...]
     fig3b_kappa: tuple[float, ...]
     movies: bool
+    sweep_points: int = 32  # Fig. 3b: min angle converged to ~1e-3 rad at N 32, dt 0.01
+    sweep_dt: float = 0.01
 
 
 QUICK = Resolution(32, 0.01, (0.01, 0.03, 0.06, 0.1, 0.15), 20.0,
@@ -186,9 +188,10 @@ def fig3b(out: Path, res: Resolution, scheduler: str | None = None) -> Panel:
             "paper": {"eps": 0.01, "Q": 3.0, "C": 1.0, "lambda": 1.0, "M": 2,
                       "kappa_bar_over_C": 1.0},
             "initial": {"kind": "ellipse"},
-            "numerics": {"points": res.points, "dt": res.dt, "t_end": 4 * np.pi},
+            "numerics": {"points": res.sweep_points, "dt": res.sweep_dt, "t_end": 4 * np.pi},
             "output": {"save_every": 10},
         },
+        "sweep": {"name": "fig3b", "batch": 4},
         "axes": {"paper.eps": list(res.fig3b_eps),
                  "paper.kappa_bar_over_C": list(res.fig3b_kappa)},
     })
@@ -214,7 +217,7 @@ def fig3b(out: Path, res: Resolution, scheduler: str | None = None) -> Panel:
                     "starts near kappa_bar/C = 1 for small eps and lower for larger eps")
     return Panel("fig3b", "Fig. 3b: minimum inclination angle (phase diagram)", [image],
                  f"eps in {list(res.fig3b_eps)}, kappa_bar/C in {list(res.fig3b_kappa)}, "
-                 f"lambda = 1, Q = 3, C = 1, M = 2, N = {res.points}, dt = {res.dt}, "
+                 f"lambda = 1, Q = 3, C = 1, M = 2, N = {res.sweep_points}, dt = {res.sweep_dt}, "
                  "t_end = 4 pi, initial ellipse at pi/4; local Dask cluster",
                  findings, time.perf_counter() - start)
 
