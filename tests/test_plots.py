@@ -422,3 +422,43 @@ def test_cli_movie(tmp_path: Path, traj_file: Path) -> None:
     )
     assert_one_line_error(missing, "none.nc")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["m.gif"]
+
+
+def _sweep(tmp_path: Path, axis: str, values: list) -> Path:
+    """A small theory sweep: over M with a bending variation, or over eps of a uniform one."""
+    from mcvesicle.sweep import parse_sweep, run_sweep
+
+    variation = {"kappa_bar_over_C": 0.8} if axis == "paper.M" else {"kappa_bar": 0.0}
+    base = {"engine": "theory",
+            "paper": {"eps": 0.01, "Q": 3.0, "C": 1.0, "lambda": 1.0, **variation},
+            "numerics": {"t_end": 2.0, "dt": 0.02}}
+    out = tmp_path / axis.replace(".", "_")
+    run_sweep(parse_sweep({"base": base, "axes": {axis: values}}), out, workers=1)
+    return out
+
+
+def test_cli_sweep_figures(tmp_path: Path) -> None:
+    """histories (Fig. 6) and steady (Fig. 2) kinds from sweep folders, and --theory overlay."""
+    from typer.testing import CliRunner
+
+    from mcvesicle.cli import app
+    from mcvesicle.plots.sweep_figures import _runs_along
+
+    runner = CliRunner()
+    by_m = _sweep(tmp_path, "paper.M", [1, 2, 3])
+    by_eps = _sweep(tmp_path, "paper.eps", [0.01, 0.02])
+    assert sorted(_runs_along(by_m, "paper.M")) == [1.0, 2.0, 3.0]
+    for folder, kind in ((by_m, "histories"), (by_eps, "steady")):
+        out = tmp_path / f"{kind}.png"
+        result = runner.invoke(app, ["plot", str(folder), "--kind", kind, "--out", str(out)])
+        assert result.exit_code == 0, result.stderr
+        assert out.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    wrong = runner.invoke(app, ["plot", str(by_m), "--kind", "steady", "--out",
+                                str(tmp_path / "x.png")])
+    assert wrong.exit_code == 2 and "not an axis" in wrong.stderr
+    assert not (tmp_path / "x.png").exists()
+    run_file = next((by_m / "runs").glob("*.nc"))
+    overlay = tmp_path / "overlay.png"
+    result = runner.invoke(app, ["plot", str(run_file), "--kind", "angle", "--theory",
+                                 "--out", str(overlay)])
+    assert result.exit_code == 0, result.stderr

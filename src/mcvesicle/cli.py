@@ -129,14 +129,17 @@ def config_expand(config: Path) -> None:
 @app.command()
 def plot(
     trajectory: Annotated[
-        Path, typer.Argument(help="Trajectory FILE.nc; for --kind phase a sweep DIR or summary.")
+        Path,
+        typer.Argument(help="Trajectory FILE.nc; for phase, histories, steady a sweep DIR."),
     ],
     out: Annotated[Path, typer.Option("--out", "-o", help="Figure to write (.png or .pdf).")],
     kind: Annotated[
-        str, typer.Option(help="angle | deformation | snapshots | phase")
+        str, typer.Option(help="angle | deformation | snapshots | phase | histories | steady")
     ] = "angle",
     x: Annotated[
-        str | None, typer.Option("--x", help="phase: horizontal sweep axis (default: first).")
+        str | None,
+        typer.Option("--x", help="phase: horizontal axis (default: first); histories: the M "
+                     "axis (paper.M); steady: the eps axis (paper.eps)."),
     ] = None,
     y: Annotated[
         str | None, typer.Option("--y", help="phase: vertical sweep axis (default: second).")
@@ -144,26 +147,39 @@ def plot(
     value: Annotated[
         str, typer.Option("--value", help="phase: summary variable to colour by.")
     ] = "min_inclination_angle",
+    theory: Annotated[
+        bool, typer.Option("--theory", help="angle: overlay the theory for the same config.")
+    ] = False,
 ) -> None:
-    """Plot a trajectory file, or the phase diagram of a sweep (--kind phase)."""
+    """Plot a trajectory file, or a sweep: phase diagram, angle histories (Fig. 6) or steady
+    states against eps with the theory's lines (Fig. 2)."""
     from .io import read_trajectory
     from .plots import plot_deformation, plot_inclination, plot_snapshots
     from .plots.phase import plot_sweep_phase
     from .plots.style import plt
+    from .plots.sweep_figures import plot_sweep_histories, plot_sweep_steady, plot_with_theory
 
-    kinds = ("angle", "deformation", "snapshots", "phase")
+    kinds = ("angle", "deformation", "snapshots", "phase", "histories", "steady")
     if kind not in kinds:
         _fail(f"--kind: expected one of {', '.join(kinds)}, got '{kind}'")
     if out.suffix not in (".png", ".pdf", ".svg"):
         _fail(f"--out: expected a .png, .pdf or .svg file, got '{out}'")
-    if kind != "phase" and (x is not None or y is not None):
-        _fail("--x/--y: only for --kind phase")
+    if kind not in ("phase", "histories", "steady") and (x is not None or y is not None):
+        _fail("--x/--y: only for --kind phase, histories or steady")
+    if theory and kind != "angle":
+        _fail("--theory: only for --kind angle")
     with _user_errors():
         if kind == "phase":
             fig = plot_sweep_phase(trajectory, x, y, value)
+        elif kind == "histories":
+            fig = plot_sweep_histories(trajectory, x or "paper.M")
+        elif kind == "steady":
+            fig = plot_sweep_steady(trajectory, x or "paper.eps")
         else:
             ds = read_trajectory(trajectory)
-            if kind == "angle":
+            if kind == "angle" and theory:
+                fig = plot_with_theory(ds, trajectory.stem)
+            elif kind == "angle":
                 fig = plot_inclination([ds], [trajectory.stem])
             elif kind == "deformation":
                 fig = plot_deformation([ds], [trajectory.stem])
