@@ -328,13 +328,17 @@ def parse_config(data: dict[str, Any]) -> Config:
         raise ConfigError("", _format_error(err)) from None
 
 
-def load_config(path: str | Path) -> Config:
-    """Read and validate a TOML configuration file."""
+def read_toml(path: str | Path, what: str = "configuration file") -> dict[str, Any]:
+    """The table of a TOML file; ConfigError (one line) if it is missing or malformed."""
     path = Path(path)
     if not path.is_file():
-        raise ConfigError(str(path), "no such configuration file")
+        raise ConfigError(str(path), f"no such {what}")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
+        return tomllib.loads(path.read_text(encoding="utf-8"))
     except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
         raise ConfigError(str(path), f"malformed TOML: {err}") from None
-    return parse_config(data)
+
+
+def load_config(path: str | Path) -> Config:
+    """Read and validate a TOML configuration file."""
+    return parse_config(read_toml(path))

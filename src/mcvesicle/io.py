@@ -245,6 +245,15 @@ def write_trajectory(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     """
     target = Path(path)
     _check_dataset(ds, f"cannot write {target}")
+    return write_netcdf_atomically(ds, target)
+
+
+def write_netcdf_atomically(ds: xr.Dataset, path: str | os.PathLike[str]) -> Path:
+    """Write any dataset to ``path`` through a fsynced temporary file and a rename.
+
+    A reader sees either the old file or the complete new one, never a partial file.
+    """
+    target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     # O_EXCL with mode 0o666 gives a fresh file whose permissions honour the umask.
     tmp = target.parent / f".{target.name}.{uuid.uuid4().hex}.nc.tmp"

@@ -34,7 +34,6 @@ import copy
 import itertools
 import json
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -42,7 +41,7 @@ from typing import Any
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..config import Config, Int, parse_config
+from ..config import Config, Int, parse_config, read_toml
 from ..errors import ConfigError
 from .axes import RangeAxis, schema_error
 
@@ -227,11 +226,4 @@ def parse_sweep(data: dict[str, Any]) -> SweepSpec:
 
 def load_sweep(path: str | Path) -> SweepSpec:
     """Read and validate a sweep file (TOML); raise ConfigError with a one-line message."""
-    path = Path(path)
-    if not path.is_file():
-        raise ConfigError(str(path), "no such sweep file")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as err:
-        raise ConfigError(str(path), f"malformed TOML: {err}") from None
-    return parse_sweep(data)
+    return parse_sweep(read_toml(path, "sweep file"))

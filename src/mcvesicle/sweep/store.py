@@ -19,7 +19,6 @@ import contextlib
 import hashlib
 import json
 import os
-import uuid
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
@@ -28,7 +27,13 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config
-from ..io import TrajectoryError, make_trajectory, read_trajectory, write_trajectory
+from ..io import (
+    TrajectoryError,
+    make_trajectory,
+    read_trajectory,
+    write_netcdf_atomically,
+    write_trajectory,
+)
 from ..regimes import classify
 from .spec import SweepSpec
 
@@ -218,19 +223,7 @@ def as_grid(summary: xr.Dataset) -> xr.Dataset:
 
 def write_summary(summary: xr.Dataset, path: str | os.PathLike[str]) -> Path:
     """Write the summary atomically (a temporary file in the same folder, then a rename)."""
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.parent / f".{target.name}.{uuid.uuid4().hex}.tmp"
-    try:
-        summary.to_netcdf(tmp, engine="h5netcdf")
-        with open(tmp, "r+b") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-    return target
+    return write_netcdf_atomically(summary, path)
 
 
 def read_summary(path: str | os.PathLike[str]) -> xr.Dataset:
