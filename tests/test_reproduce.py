@@ -21,7 +21,9 @@ def test_report_has_every_figure_table_and_movie(tmp_path: Path) -> None:
     assert len(re.findall(r'<img src="data:image/png;base64,', text)) == 9
     assert text.count("<tr><td>E") >= 8  # the errata table
     assert "swinging (paper: swinging)" in text and "tumbling (paper: tumbling)" in text
-    for movie in ("movie_fig3a_kappa0.8.mp4", "movie_fig3a_kappa1.2.mp4"):
+    assert "with the derived closure" in text and "with the printed beta" in text  # evidence
+    for movie in ("movie_fig3a_kappa0.8.mp4", "movie_fig3a_kappa1.2.mp4",
+                  "movie_fig6_M4_kappa2.mp4"):
         assert (tmp_path / movie).stat().st_size > 1000
     summary = tmp_path / "fig3b_sweep" / "summary.nc"
     assert summary.is_file() and len(list((tmp_path / "fig3b_sweep" / "runs").glob("*.nc"))) == 4

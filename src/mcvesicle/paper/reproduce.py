@@ -266,6 +266,52 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
                  f"t_end = {res.fig6_t_end}", findings, time.perf_counter() - start), by_k
 
 
+#: Where each erratum is shown (docs/errata.md has the derivations).
+ERRATA_TESTS = {
+    "E1": "tests/test_errata.py::test_E1_*, test_theory.py::test_area_form_is_conserved_*, "
+          "test_bim_engine.py::test_m3_bending_supports_the_area_closure",
+    "E2": "tests/test_errata.py::test_E2_*, test_theory.py::test_modal_system_and_angle_*",
+    "E3": "tests/test_errata.py::test_E3_sign_of_alpha2_b2_in_section_4_1",
+    "E4": "tests/test_errata.py::test_E4_*, test_theory.py::test_composite_solution_converges",
+    "E5": "tests/test_errata.py::test_E5_inner_equation_sign_and_its_solution",
+    "E7": "tests/test_theory.py::test_periodic_state_for_m_not_2",
+    "E8": "benchmarks/bim_validation.py (tumbling threshold), test_bim_engine.py::"
+          "test_angle_decreases_with_viscosity_ratio_and_tumbles_beyond_critical",
+}
+
+
+def errata_evidence() -> list[tuple[str, str]]:
+    """Numbers recomputed now for the errata that change results (theory runs, fast)."""
+    from ..engines.theory import AngleEquation
+
+    rows = []
+    base = {"physics": {"reduced_area": 0.99, "viscosity_ratio": 1.0, "capillary": 0.05},
+            "membrane": {"bending": [{"mode": 3, "amplitude": 0.05}]},
+            "initial": {"inclination": 0.5, "shape": [{"mode": 3, "amplitude": 0.3},
+                                                      {"mode": 4, "amplitude": 0.2, "phase": 1.0},
+                                                      {"mode": 5, "amplitude": 0.1}]}}
+    drift = {}
+    for closure in ("area", "paper"):
+        cfg = parse_config({**base, "numerics": {"t_end": 10.0, "modes": 5, "closure": closure}})
+        excess = 1.0 - run(cfg)["reduced_area"].values
+        drift[closure] = float(np.max(np.abs(excess / excess[0] - 1)))
+    rows.append(("E1", f"excess-area drift over strain 10 (mode-3 bending, modes 3-5): "
+                       f"{drift['area']:.1e} with the derived closure, {drift['paper']:.1e} "
+                       "with the printed one"))
+    paper = {"eps": 0.01, "Q": 3.0, "C": 1.0, "lambda": 1.0, "M": 2, "kappa_bar_over_C": 0.8}
+    cfg = _theory(paper, 4 * np.pi, 0.01, save_every=1)
+    ds = run(cfg)
+    tau, phi = ds["time"].values, ds["inclination_angle"].values
+    errs = {}
+    for prefactor in ("derived", "paper"):
+        eq = AngleEquation.from_physics(cfg.physics.reduced_area, 1.0, 0.8, prefactor=prefactor)
+        errs[prefactor] = float(np.max(np.abs(eq.solve(tau, np.pi / 4) - phi)))
+    rows.append(("E2", f"Fig. 3a case, modal equations against the angle equation: "
+                       f"{errs['derived']:.1e} rad with beta = 1/(2(1+lambda)Q), "
+                       f"{errs['paper']:.2f} rad with the printed beta"))
+    return rows
+
+
 def _embed(path: Path) -> str:
     data = base64.b64encode(path.read_bytes()).decode("ascii")
     return f'<img src="data:image/png;base64,{data}" alt="{html.escape(path.name)}">'
@@ -283,7 +329,8 @@ def errata_rows(errata: Path) -> list[list[str]]:
 
 
 def write_report(out: Path, panels: list[Panel], validation: list[tuple[str, str, str]],
-                 errata: list[list[str]], mode: str, seconds: float) -> Path:
+                 errata: list[list[str]], mode: str, seconds: float,
+                 evidence: list[tuple[str, str]] | None = None) -> Path:
     parts = [
         "<!doctype html><html><head><meta charset='utf-8'><title>mcvesicle: the paper "
         "reproduced</title><style>body{font-family:sans-serif;max-width:1100px;margin:auto}"
@@ -309,10 +356,15 @@ def write_report(out: Path, panels: list[Panel], validation: list[tuple[str, str
               "</td></tr>" for a, b, c in validation]
     parts.append("</table>")
     if errata:
-        parts.append("<h2>Errata of the paper</h2><p>Derivations and tests: docs/errata.md."
-                     "</p><table><tr><th>#</th><th>where</th><th>kind</th><th>effect</th></tr>")
-        parts += ["<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in r) + "</tr>"
-                  for r in errata]
+        measured = dict(evidence or [])
+        parts.append("<h2>Errata of the paper</h2><p>Derivations: docs/errata.md. The last "
+                     "column is recomputed for this report where it is cheap, otherwise it "
+                     "names the tests that show the erratum.</p><table><tr><th>#</th>"
+                     "<th>where</th><th>kind</th><th>effect</th><th>evidence</th></tr>")
+        for r in errata:
+            proof = measured.get(r[0], ERRATA_TESTS.get(r[0], "docs/errata.md"))
+            parts.append("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in [*r, proof])
+                         + "</tr>")
         parts.append("</table>")
     parts.append("</body></html>")
     path = out / "report.html"
@@ -360,16 +412,21 @@ def reproduce(out: Path, quick: bool = True, progress: Progress | None = None,
                          "(erratum E2)"], time.perf_counter() - t5))
 
     say("Fig. 6 (M = 1..8, simulation)")
-    p6, _ = fig6(out, res)
+    p6, by_k = fig6(out, res)
     panels.append(p6)
 
     if res.movies:
-        say("movies (M1-M3: Fig. 3a cases)")
+        say("movies (Fig. 3a cases; M = 4 at the three Fig. 6 amplitudes)")
         _movies(out, sims, p3a)
+        for k, runs in by_k.items():
+            path = write_movie(runs[4], out / f"movie_fig6_M4_kappa{k:g}.mp4",
+                               title=rf"$M = 4$, $\bar\kappa/\mathcal{{C}}$ = {k:g}")
+            p6.movies.append(Path(path).name)
 
     rows = errata_rows(errata) if errata is not None else []
+    say("errata evidence")
     return write_report(out, panels, validation, rows, "quick" if quick else "full",
-                        time.perf_counter() - start)
+                        time.perf_counter() - start, errata_evidence())
 
 
 def _movies(out: Path, sims: dict[float, xr.Dataset], panel: Panel) -> None:
