@@ -9,6 +9,7 @@ import os
 import platform
 import time
 from collections.abc import Callable
+from functools import partial
 
 import numpy as np
 from threadpoolctl import threadpool_limits
@@ -40,7 +41,7 @@ def theory_rows() -> list[Row]:
     ):
         numerics = {"t_end": 4 * np.pi, "dt": 0.01, **numerics}
         cfg = parse_config({"paper": base, "numerics": numerics})
-        t = _best_of(lambda cfg=cfg: run_theory(cfg, chunks=1))
+        t = _best_of(partial(run_theory, cfg, chunks=1))
         rows.append((label, f"{t:.3f} s", ""))
     eq = AngleEquation.from_physics(1 - 1.5 * 0.03**2, 1.0, 1.2)
     tau = np.linspace(0, 4 * np.pi, 1257)
@@ -81,8 +82,8 @@ def bim_rows() -> list[Row]:
     for n in (32, 64, 128, 256):
         steps = 200 if n < 256 else 50
         short, long = _shear_065(n, 0.01), _shear_065(n, 0.01 * (steps + 1))
-        t_short = _best_of(lambda c=short: run_bim(c), repeat=2)
-        t_long = _best_of(lambda c=long: run_bim(c), repeat=2)
+        t_short = _best_of(partial(run_bim, short), repeat=2)
+        t_long = _best_of(partial(run_bim, long), repeat=2)
         rows.append((f"bim, time per step, N = {n}", f"{(t_long - t_short) / steps * 1e3:.2f} ms",
                      ""))
     # Ensemble of K = 64 at N = 32 against 64 single runs, 100 steps each.

@@ -197,7 +197,10 @@ class Paper(BaseModel):
 
     @property
     def kappa(self) -> float:
-        return self.kappa_bar if self.kappa_bar is not None else self.kappa_bar_over_C * self.C
+        if self.kappa_bar is not None:
+            return self.kappa_bar
+        assert self.kappa_bar_over_C is not None  # the validator requires exactly one
+        return self.kappa_bar_over_C * self.C
 
     def canonical(self) -> dict[str, Any]:
         """The [physics] and [membrane] tables this parameter set stands for."""

@@ -27,7 +27,7 @@ Array = NDArray[np.float64]
 
 def wavenumbers(n: int) -> Array:
     """Integer wavenumbers of an n-point FFT, with the Nyquist mode zeroed (odd derivatives)."""
-    k = np.fft.fftfreq(n, d=1.0 / n)
+    k = np.asarray(np.fft.fftfreq(n, d=1.0 / n), dtype=np.float64)
     if n % 2 == 0:
         k[n // 2] = 0.0
     return k
@@ -270,8 +270,8 @@ def shape_with_reduced_area(
         x, y, theta = curve_from_modes(np.zeros(1), np.zeros(1), n_points)
         return x, y, theta
     theta = 2.0 * np.pi * np.arange(n_points) / n_points
-    n = np.arange(nmax + 1)
-    pattern = np.cos(np.outer(theta, n)) @ p + np.sin(np.outer(theta, n)) @ q
+    modes = np.arange(nmax + 1)
+    pattern = np.cos(np.outer(theta, modes)) @ p + np.sin(np.outer(theta, modes)) @ q
     s_max = 0.95 / max(np.max(-pattern), 1e-300) if np.any(pattern < 0) else 10.0
 
     def ra(s: float) -> float:

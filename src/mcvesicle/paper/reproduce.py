@@ -108,10 +108,10 @@ def fig2(out: Path, res: Resolution) -> Panel:
     groups: dict[int, list[int]] = {}
     for i, c in enumerate(configs):
         groups.setdefault(c.numerics.points, []).append(i)
-    runs: list[xr.Dataset | None] = [None] * len(configs)
-    for idx in groups.values():
-        for i, ds in zip(idx, run_bim_ensemble([configs[i] for i in idx]), strict=True):
-            runs[i] = ds
+    by_index: dict[int, xr.Dataset] = {}
+    for idx in groups.values():  # one ensemble per resolution
+        by_index.update(zip(idx, run_bim_ensemble([configs[i] for i in idx]), strict=True))
+    runs = [by_index[i] for i in range(len(configs))]
     eps = np.array(res.fig2_eps)
     d_sim = np.array([float(ds["deformation"][-1]) for ds in runs])
     phi_sim = np.array([float(ds["inclination_angle"][-1]) for ds in runs])

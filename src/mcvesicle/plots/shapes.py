@@ -23,7 +23,7 @@ def _softest_pair(bending: np.ndarray) -> tuple[int, int]:
 
 def plot_snapshots(
     ds: xr.Dataset,
-    times: Sequence[float],
+    times: Sequence[float] | np.ndarray,
     *,
     magnify: float = 1.0,
     title: str | None = None,
@@ -48,7 +48,7 @@ def plot_snapshots(
         pts = np.stack([np.append(x, x[0]), np.append(y, y[0])], axis=1)
         segs = np.stack([pts[:-1], pts[1:]], axis=1)
         bend = ds["bending"].values[k]
-        lc = LineCollection(segs, cmap="viridis_r", norm=norm, linewidths=3)
+        lc = LineCollection(list(segs), cmap="viridis_r", norm=norm, linewidths=3)
         lc.set_array(bend)
         ax.add_collection(lc)
         i, j = _softest_pair(bend)

@@ -60,6 +60,63 @@ class _Frames:
         self.labels.append(labels.copy())
 
 
+@dataclass
+class _State:
+    """Everything a run needs to continue: the history [X^n, X^(n-1)] (K, 2N), the last step
+    size, the step index, the material labels and length elements of the points, the status
+    of each vesicle and the frame count at which it stopped, and the saved frames."""
+
+    history: list[Array]
+    labels: Array
+    stretch: Array
+    status: list[str]
+    stopped: list[int]
+    h_prev: float = 0.0
+    step: int = 0
+    frames: _Frames = field(default_factory=_Frames)
+
+    def save(self, path: Path) -> None:
+        """Write atomically (temporary file, fsync, rename)."""
+        tmp = path.with_name(path.name + ".tmp")
+        with open(tmp, "wb") as fh:
+            np.savez(
+                fh,
+                history0=self.history[0],
+                history1=self.history[1],
+                labels=self.labels,
+                stretch=self.stretch,
+                status=np.array(self.status),
+                stopped=np.array(self.stopped),
+                h_prev=self.h_prev,
+                step=self.step,
+                time=np.array(self.frames.time),
+                positions=np.stack(self.frames.positions),
+                tension=np.stack(self.frames.tension),
+                frame_labels=np.stack(self.frames.labels),
+            )
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path: Path, k: int, n: int) -> _State:
+        with np.load(path) as data:
+            if data["history0"].shape != (k, 2 * n):
+                raise ValueError(f"checkpoint {path} does not match this configuration")
+            frames = _Frames(list(data["time"]), list(data["positions"]),
+                             list(data["tension"]), list(data["frame_labels"]))
+            return cls(
+                history=[data["history0"].copy(), data["history1"].copy()],
+                labels=data["labels"].copy(),
+                stretch=data["stretch"].copy(),
+                status=[str(s) for s in data["status"]],
+                stopped=[int(s) for s in data["stopped"]],
+                h_prev=float(data["h_prev"]),
+                step=int(data["step"]),
+                frames=frames,
+            )
+
+
 def _material(configs: Sequence[Config], labels: Array, speed: Array) -> tuple[Array, Array]:
     """b = B/<B> (normalised by its perimeter average) and a H~ at the labels, (K, N) each."""
     b = np.stack([c.membrane.bending_stiffness(lab) for c, lab in zip(configs, labels,
@@ -152,82 +209,76 @@ def _run(
     n_steps = round(num.t_end / dt)
     save_every = configs[0].output.save_every
 
-    # State: history [X^n, X^(n-1)], previous step size, step index, status per vesicle.
-    state = {"history": [x0, x0], "h_prev": 0.0, "step": 0, "status": ["complete"] * k,
-             "stopped": [-1] * k, "frames": _Frames(), "labels": labels0,
-             "stretch": curve0.speed}
     if resume and checkpoint is not None and checkpoint.is_file():
-        state = _load_checkpoint(checkpoint, k, n)
-    else:  # no tension before the first step
-        state["frames"].add(0.0, x0, np.full((k, n), np.nan), labels0)
-    frames: _Frames = state["frames"]
-    history: list[Array] = state["history"]
-    status: list[str] = state["status"]
-    stopped: list[int] = state["stopped"]
-    physics = physics_for(state["labels"], state["stretch"])
+        state = _State.load(checkpoint, k, n)
+    else:
+        state = _State([x0, x0], labels=labels0, stretch=curve0.speed, status=["complete"] * k,
+                       stopped=[-1] * k)
+        state.frames.add(0.0, x0, np.full((k, n), np.nan), labels0)  # no tension yet
+    frames = state.frames
+    physics = physics_for(state.labels, state.stretch)
 
     def advance(h: float, first: bool) -> Array:
-        nonlocal history
         coef = SBDF1.coefficients() if first or scheme.order == 1 else (
-            scheme.coefficients(h / state["h_prev"]))
-        x_new, sigma = step(coef, history, physics, h)
+            scheme.coefficients(h / state.h_prev))
+        x_new, sigma = step(coef, state.history, physics, h)
         if use_filter:
             x_new = apply_filter(x_new, hou_li_filter(n, h))
-        # Vesicles that failed keep their last state (they no longer evolve).
-        for i, s in enumerate(status):
+        for i, s in enumerate(state.status):  # failed vesicles keep their last state
             if s != "complete":
-                x_new[i] = history[0][i]
+                x_new[i] = state.history[0][i]
                 sigma[i] = 0.0
-        history = [x_new, history[0]]
-        state["h_prev"] = h
+        state.history = [x_new, state.history[0]]
+        state.h_prev = h
         return sigma
 
     def monitor(t: float) -> None:
-        c = curve_of(history[0])
+        x = state.history[0]
+        c = curve_of(x)
         area_err = np.abs(c.area / area0 - 1.0)
         length_err = np.abs(c.length / length0 - 1.0)
         for i in range(k):
-            if status[i] != "complete":
+            if state.status[i] != "complete":
                 continue
-            if not np.all(np.isfinite(history[0][i])):
-                status[i] = f"failed: non-finite positions at t = {t:.6g}"
+            if not np.all(np.isfinite(x[i])):
+                state.status[i] = f"failed: non-finite positions at t = {t:.6g}"
             elif area_err[i] > configs[i].numerics.area_tol:
-                status[i] = (f"failed: area error {area_err[i]:.3g} exceeds numerics.area_tol "
-                             f"at t = {t:.6g}")
+                state.status[i] = (f"failed: area error {area_err[i]:.3g} exceeds "
+                                   f"numerics.area_tol at t = {t:.6g}")
             elif length_err[i] > configs[i].numerics.length_tol:
-                status[i] = (f"failed: length error {length_err[i]:.3g} exceeds "
-                             f"numerics.length_tol at t = {t:.6g}")
-            if status[i] != "complete":  # keep the last good state and its frames only
-                history[0][i] = history[1][i]
-                stopped[i] = len(frames.time)
+                state.status[i] = (f"failed: length error {length_err[i]:.3g} exceeds "
+                                   f"numerics.length_tol at t = {t:.6g}")
+            if state.status[i] != "complete":  # keep the last good state and its frames only
+                x[i] = state.history[1][i]
+                state.stopped[i] = len(frames.time)
 
-    if state["step"] == 0:
+    if state.step == 0:
         substeps = startup_steps(dt, num.startup if scheme.order > 1 else 0)
         for j, h in enumerate(substeps):
             sigma = advance(h, first=(j == 0))
         monitor(dt)
-        state["step"] = 1
+        state.step = 1
         if save_every == 1:
-            frames.add(dt, history[0], sigma, state["labels"])
-    while state["step"] < n_steps and any(s == "complete" for s in status):
+            frames.add(dt, state.history[0], sigma, state.labels)
+    while state.step < n_steps and any(s == "complete" for s in state.status):
         sigma = advance(dt, first=False)
-        state["step"] += 1
-        t = state["step"] * dt
+        state.step += 1
+        t = state.step * dt
         monitor(t)
-        if state["step"] % save_every == 0 or state["step"] == n_steps:
-            frames.add(t, history[0], sigma, state["labels"])
-        if num.reparametrize_every and state["step"] % num.reparametrize_every == 0:
-            history, state["labels"] = _reparametrize(history, state["labels"])
-            state["stretch"] = curve_of(history[0]).speed
-            physics = physics_for(state["labels"], state["stretch"])
-        if checkpoint is not None and state["step"] % num.checkpoint_every == 0:
-            state["history"] = history
-            _save_checkpoint(checkpoint, state)
-        if progress is not None and state["step"] % 10 == 0:
-            progress(state["step"] / n_steps)
+        if state.step % save_every == 0 or state.step == n_steps:
+            frames.add(t, state.history[0], sigma, state.labels)
+        if num.reparametrize_every and state.step % num.reparametrize_every == 0:
+            state.history, state.labels = _reparametrize(state.history, state.labels)
+            state.stretch = curve_of(state.history[0]).speed
+            physics = physics_for(state.labels, state.stretch)
+        if checkpoint is not None and state.step % num.checkpoint_every == 0:
+            state.save(checkpoint)
+        if progress is not None and state.step % 10 == 0:
+            progress(state.step / n_steps)
     if progress is not None:
         progress(1.0)
-    return [_trajectory(configs[i], i, frames, status[i], stopped[i]) for i in range(k)]
+    return [_trajectory(configs[i], i, frames, state.status[i], state.stopped[i])
+            for i in range(k)]
 
 
 def run_bim(
@@ -238,48 +289,6 @@ def run_bim(
 ) -> xr.Dataset:
     """One vesicle: an ensemble of one."""
     return run_bim_ensemble([config], progress, checkpoint, resume)[0]
-
-
-def _save_checkpoint(path: Path, state: dict) -> None:
-    frames: _Frames = state["frames"]
-    tmp = path.with_name(path.name + ".tmp")
-    with open(tmp, "wb") as fh:
-        np.savez(
-            fh,
-            history0=state["history"][0],
-            history1=state["history"][1],
-            h_prev=state["h_prev"],
-            step=state["step"],
-            status=np.array(state["status"]),
-            stopped=np.array(state["stopped"]),
-            time=np.array(frames.time),
-            positions=np.stack(frames.positions),
-            tension=np.stack(frames.tension),
-            labels=np.stack(frames.labels),
-            current_labels=state["labels"],
-            stretch=state["stretch"],
-        )
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
-def _load_checkpoint(path: Path, k: int, n: int) -> dict:
-    with np.load(path) as data:
-        if data["history0"].shape != (k, 2 * n):
-            raise ValueError(f"checkpoint {path} does not match this configuration")
-        frames = _Frames(list(data["time"]), list(data["positions"]), list(data["tension"]),
-                         list(data["labels"]))
-        return {
-            "history": [data["history0"].copy(), data["history1"].copy()],
-            "h_prev": float(data["h_prev"]),
-            "step": int(data["step"]),
-            "status": [str(s) for s in data["status"]],
-            "stopped": [int(s) for s in data["stopped"]],
-            "labels": data["current_labels"].copy(),
-            "stretch": data["stretch"].copy(),
-            "frames": frames,
-        }
 
 
 def _radius_modes(curve: Curve, n_modes: int) -> tuple[Array, Array]:

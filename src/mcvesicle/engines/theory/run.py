@@ -77,7 +77,7 @@ def output_times(config: Config) -> Array:
     num = config.numerics
     step = num.dt * config.output.save_every
     count = int(np.floor(num.t_end / step + 1e-9))
-    times = step * np.arange(count + 1)
+    times = np.asarray(step * np.arange(count + 1), dtype=np.float64)
     if num.t_end - times[-1] > 1e-9 * num.t_end:
         times = np.append(times, num.t_end)
     return times
