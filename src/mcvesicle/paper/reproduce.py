@@ -127,6 +127,9 @@ def fig2(out: Path, res: Resolution) -> Panel:
     th_phi = np.array([steady_inclination(reduced_area_from_eps(e, 3.0), 1.0) for e in eps])
     findings = [f"eps = {e:g}: D {ds:.4f} vs {td:.4f}, phi {ps:.4f} vs {tp:.4f} rad"
                 for e, ds, td, ps, tp in zip(eps, d_sim, th_d, phi_sim, th_phi, strict=True)]
+    gap = f"{np.max(d_sim - th_d):.3f} in D and {np.max(np.abs(phi_sim - th_phi)):.3f} rad"
+    findings.append("paper: simulation and theory in close agreement even for substantial "
+                    f"deformations; here the largest differences are {gap}, growing with eps")
     return Panel("fig2", "Fig. 2: steady deformation and inclination angle", [image],
                  f"lambda = 1, Q = 3, C = 1 (Ca = eps), kappa = 0; N = {res.points} "
                  f"(64 and an ellipse below R_A 0.9), dt = {res.dt}, t_end = 8",
@@ -177,6 +180,10 @@ def fig3a_fig4(out: Path, res: Resolution) -> tuple[Panel, Panel, dict[float, xr
     return p3a, p4, sims
 
 
+def _values(values: tuple[float, ...]) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in values) + "]"
+
+
 def fig3b(out: Path, res: Resolution, scheduler: str | None = None) -> Panel:
     """Fig. 3b: minimum inclination angle over (eps, kappa_bar/C), simulation sweep on Dask."""
     from ..sweep import parse_sweep, run_sweep
@@ -216,7 +223,7 @@ def fig3b(out: Path, res: Resolution, scheduler: str | None = None) -> Panel:
     findings.append(f"{summary.sizes['run']} runs, {failed} failed; paper: the tumbling region "
                     "starts near kappa_bar/C = 1 for small eps and lower for larger eps")
     return Panel("fig3b", "Fig. 3b: minimum inclination angle (phase diagram)", [image],
-                 f"eps in {list(res.fig3b_eps)}, kappa_bar/C in {list(res.fig3b_kappa)}, "
+                 f"eps in {_values(res.fig3b_eps)}, kappa_bar/C in {_values(res.fig3b_kappa)}, "
                  f"lambda = 1, Q = 3, C = 1, M = 2, N = {res.sweep_points}, dt = {res.sweep_dt}, "
                  "t_end = 4 pi, initial ellipse at pi/4; local Dask cluster",
                  findings, time.perf_counter() - start)
@@ -239,6 +246,7 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
         by_k[amplitudes[i // 8]][i % 8 + 1] = ds
     findings, images = [], []
     outcome: dict[tuple[float, int], str] = {}
+    swing: dict[tuple[float, int], float] = {}
     for label, k in zip("abc", amplitudes, strict=True):
         regimes = []
         for m, ds in by_k[k].items():
@@ -246,6 +254,7 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
             amp = "" if c.regime == "tumbling" else f" ({c.amplitude:.2f} rad)"
             regimes.append(f"M{m} {c.regime}{amp}")
             outcome[(k, m)] = c.regime
+            swing[(k, m)] = c.amplitude
         findings.append(f"kappa_bar/C = {k:g}: " + ", ".join(regimes)
                         + " (in brackets: half the peak-to-peak swing)")
         fig = plot_angle_histories(
@@ -254,12 +263,17 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
         images.append(_save(fig, out / f"fig6{label}.png"))
     m2 = all(outcome[(k, 2)] == "tumbling" for k in amplitudes)
     m4 = outcome[(2.0, 4)] != "tumbling" and outcome[(4.0, 4)] == "tumbling"
-    odd = sorted({outcome[(k, m)] for k in amplitudes for m in (1, 3, 5, 7)})
+    odd = [(k, m) for k in amplitudes for m in (1, 3, 5, 7)]
+    odd_tumbles = any(outcome[km] == "tumbling" for km in odd)
+    odd_swing = max(swing[km] for km in odd if outcome[km] != "tumbling")
     findings.append(
         f"paper: M = 2 tumbles at all three amplitudes - {'reproduced' if m2 else 'NOT reproduced'}"
         f"; M = 4 swings at 2 and tumbles at 4 - {'reproduced' if m4 else 'NOT reproduced'}"
-        f"; odd M do not swing - here: {', '.join(odd)}. The paper does not give C, which sets "
-        "the bending amplitude eps kappa_bar = eps C (kappa_bar/C) and so the mode mixing at "
+        "; odd M do not swing - here odd M "
+        f"{'tumble in some case' if odd_tumbles else 'never tumble'} and oscillate about a "
+        f"fixed angle by at most {odd_swing:.2f} rad (half peak-to-peak; the classifier calls "
+        "anything above 1e-3 rad a swing). The paper does not give C, which sets the bending "
+        "amplitude eps kappa_bar = eps C (kappa_bar/C) and so the mode mixing at "
         "eps = 0.1; these runs take C = 1 (Ca = 0.1).")
     return Panel("fig6", "Fig. 6: inclination angle for M = 1..8", images,
                  f"eps = 0.1, Q = 3, lambda = 1, C = 1, N = 64, dt = {res.dt}, "
