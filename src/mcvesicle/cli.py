@@ -1,4 +1,5 @@
-"""Command line: ``mcvesicle simulate | theory | config expand | plot | demo | bench``.
+"""Command line: ``mcvesicle simulate | theory | config expand | plot | movie | sweep |
+reproduce | demo | bench``.
 
 Every user error (bad configuration, missing file, unavailable engine) is one line on
 standard error and exit status 2; nothing is written in that case.
@@ -151,8 +152,7 @@ def plot(
         bool, typer.Option("--theory", help="angle: overlay the theory for the same config.")
     ] = False,
 ) -> None:
-    """Plot a trajectory file, or a sweep: phase diagram, angle histories (Fig. 6) or steady
-    states against eps with the theory's lines (Fig. 2)."""
+    """Plot a trajectory file, or a sweep folder (phase diagram, Fig. 6, Fig. 2)."""
     from .io import read_trajectory
     from .plots import plot_deformation, plot_inclination, plot_snapshots
     from .plots.phase import plot_sweep_phase
@@ -250,7 +250,7 @@ def reproduce(
 
 @app.command()
 def demo(out: OutDir = Path("results")) -> None:
-    """The main job: the paper reproduced in quick mode (``reproduce --quick``)."""
+    """The main job: the paper reproduced in quick mode (reproduce --quick)."""
     reproduce(out=out, quick=True)
 
 
