@@ -1,4 +1,4 @@
-"""Theory figures of the paper: Fig. 5 and the theory half of Figs. 3a and 4."""
+"""The theory figure of the paper: Fig. 5, with the matched asymptotics overlaid."""
 
 from __future__ import annotations
 
@@ -10,9 +10,8 @@ import xarray as xr
 from ..config import Config, parse_config
 from ..engines.theory import AngleEquation, composite_solution, critical_kappa_bar_over_c
 from ..io import write_trajectory
-from ..plots import plot_inclination, plot_snapshots
+from ..plots import plot_inclination
 from ..plots.style import plt
-from ..regimes import classify
 from ..simulate import run
 
 #: The paper's Fig. 3a / Fig. 5 parameters (lambda = 1, eps = 0.01, Q = 3, M = 2).
@@ -52,23 +51,3 @@ def fig5(out: Path) -> dict[float, xr.Dataset]:
     for k, ds in runs.items():
         write_trajectory(ds, out / f"fig5_kappa{k:g}.nc")
     return runs
-
-
-def swing_tumble(out: Path) -> dict[str, str]:
-    """The theory half of Figs. 3a and 4: swinging at 0.8, tumbling at 1.2, with snapshots."""
-    out.mkdir(parents=True, exist_ok=True)
-    regimes = {}
-    for k, name in ((0.8, "swinging"), (1.2, "tumbling")):
-        ds = run(paper_case(k))
-        write_trajectory(ds, out / f"{name}.nc")
-        summary = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.1)
-        regimes[f"{k:g}"] = summary.regime
-        fig = plot_snapshots(
-            ds,
-            np.linspace(0, 2 * np.pi, 7),
-            magnify=8.0,
-            title=rf"$\bar\kappa/\mathcal{{C}}$ = {k:g}: {summary.regime}",
-        )
-        fig.savefig(out / f"{name}_snapshots.png")
-        plt.close(fig)
-    return regimes
