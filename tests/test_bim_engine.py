@@ -17,7 +17,6 @@ from mcvesicle.engines.theory.steady import (
 )
 from mcvesicle.geometry import Curve
 from mcvesicle.membrane import bending_energy
-from mcvesicle.parameters import deformation_amplitude
 from mcvesicle.regimes import classify
 
 
@@ -237,8 +236,9 @@ def test_poiseuille_flow_translates_along_the_channel():
                      {"t_end": 1.0}, initial={"center": (0.0, 1.0)}))
     cx = Curve.from_points(ds["x"].values, ds["y"].values).centroid[0]
     speed = (cx[-1] - cx[0]) / 1.0
-    assert 0.5 * 2.5 * (1 - 0.04) < speed < 2.5 * (1 - 0.04)  # below the centreline speed there
-    assert deformation_amplitude(0.9) > 0
+    # Faxen-like: a nearly circular vesicle moves with the background flow averaged over its
+    # membrane, (w/2)(1 - (y0^2 + 1/2)/w^2) = 2.35 at y0 = 1, w = 5 (2.4 at its centre).
+    assert abs(speed - 2.35) < 0.01  # measured 2.347
 
 
 def test_reparametrisation_carries_the_material_along():
