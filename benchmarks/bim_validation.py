@@ -35,6 +35,11 @@ def drift(ds, name):
 
 def conservation() -> None:
     print("## Area and length, R_A 0.65 ellipse, lambda 1, N 64, dt 0.01, t_end 10, SBDF2")
+    for spacing in ("parameter", "arclength"):
+        ds = bim({"reduced_area": 0.65, "capillary": 10.0},
+                 {"points": 64, "t_end": 0.01, "spacing": spacing}, initial={"kind": "ellipse"})
+        print(f"initial reduced-area error, {spacing} spacing: "
+              f"{abs(float(ds['reduced_area'][0]) - 0.65):.1e}")
     for ca in (10.0, 1.0):
         for spacing in ("parameter", "arclength"):
             ds = bim({"reduced_area": 0.65, "capillary": ca},
@@ -42,6 +47,21 @@ def conservation() -> None:
                      initial={"kind": "ellipse"})
             print(f"Ca {ca:g}, spacing {spacing}: area {drift(ds, 'area'):.2e}, "
                   f"length {drift(ds, 'length'):.2e}, status {ds.attrs['status']}")
+
+
+def spectral_filter() -> None:
+    print("## Filter: near-Nyquist content of x (max |mode| >= 28 of 32) over strain 20")
+    for ra, extra, numerics in (
+        (0.9, {}, {"points": 64}),
+        (0.65, {"initial": {"kind": "ellipse"}}, {"points": 64, "spacing": "parameter"}),
+    ):
+        for on in (False, True):
+            ds = bim({"reduced_area": ra, "capillary": 1.0},
+                     {**numerics, "t_end": 20.0, "filter": on}, **extra)
+            late = ds["x"].values[ds.sizes["time"] // 2:]
+            hi = np.max(np.abs(np.fft.rfft(late, axis=-1))[:, 28:])
+            print(f"R_A {ra}, filter {'on' if on else 'off'}: {ds.attrs['status']}, "
+                  f"max near-Nyquist mode over strain 10-20 {hi:.1e}")
 
 
 def temporal_order() -> None:
@@ -109,5 +129,6 @@ def fig3a() -> None:
 
 if __name__ == "__main__":
     with threadpool_limits(1):
-        for part in (conservation, temporal_order, closed_forms, fig3a, critical_lambda):
+        for part in (conservation, spectral_filter, temporal_order, closed_forms, fig3a,
+                     critical_lambda):
             part()

@@ -317,3 +317,25 @@ def test_incangle_and_taylor_deformation_against_the_inertia_tensor():
     errs = np.array(errs)
     assert errs[1, 0] / errs[0, 0] == pytest.approx(0.25, abs=0.06)
     assert errs[1, 1] / errs[0, 1] < 0.2  # third order or better
+
+
+def test_frozen_geometry_operators_reproduce_the_elastic_traction():
+    """At X = X*, bending @ X + bending_rhs + tension @ (sigma - b H^2/Ca) is the paper's
+    eq:elastictraction evaluated directly with FFT derivatives (variable b, h and sigma);
+    the two discretisations agree to spectral accuracy (measured 2e-4, 3e-9 at N 64, 128)."""
+    from mcvesicle.engines.bim.initial import initial_points
+    from mcvesicle.membrane import elastic_force, membrane_operators
+
+    errors = []
+    for n in (32, 64, 128):
+        x, y, label = initial_points(bim({"reduced_area": 0.95}, {"points": n}))
+        curve = Curve.from_points(x, y)
+        b, h, sigma = 1 + 0.3 * np.cos(2 * label), 0.5 + 0.2 * np.sin(3 * label), np.cos(label)
+        ops = membrane_operators(curve, b, h, np.array(0.1))
+        xs = np.concatenate([x, y])
+        linear = (ops.bending @ xs + ops.bending_rhs
+                  + ops.tension @ (sigma - ops.tension_shift))
+        direct = elastic_force(curve, b, h, sigma, np.array(0.1))
+        errors.append(np.max(np.abs(linear - direct)) / np.max(np.abs(direct)))
+    assert errors[1] < 1e-3 and errors[2] < 1e-7
+    assert errors[2] < 1e-4 * errors[1]  # spectral, not algebraic, convergence

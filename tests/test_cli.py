@@ -30,6 +30,7 @@ t_end = 1.0
 dt = 0.01
 """
 REDUCED_AREA = 0.99865
+BIM_TOML = THEORY_TOML.replace('"theory"', '"bim"')
 
 PAPER_TOML = """\
 [paper]
@@ -165,7 +166,7 @@ def test_out_with_wrong_suffix(tmp_path: Path) -> None:
 
 
 def test_simulate_bim_writes_a_trajectory(tmp_path: Path) -> None:
-    text = THEORY_TOML.replace('"theory"', '"bim"').replace("t_end = 1.0", "t_end = 0.1")
+    text = BIM_TOML.replace("t_end = 1.0", "t_end = 0.1")
     config = write(tmp_path / "bim.toml", text + "points = 32\n")
     out = tmp_path / "bim.nc"
     result = runner.invoke(app, ["simulate", str(config), "--out", str(out), "-q"])
@@ -178,7 +179,7 @@ def test_simulate_bim_writes_a_trajectory(tmp_path: Path) -> None:
 
 
 def test_simulate_bim_exact_circle_is_refused(tmp_path: Path) -> None:
-    text = THEORY_TOML.replace('"theory"', '"bim"').replace("0.99865", "1.0")
+    text = BIM_TOML.replace("0.99865", "1.0")
     config = write(tmp_path / "circle.toml", text)
     out = tmp_path / "circle.nc"
     result = runner.invoke(app, ["simulate", str(config), "--out", str(out)])
@@ -187,7 +188,7 @@ def test_simulate_bim_exact_circle_is_refused(tmp_path: Path) -> None:
 
 
 def test_theory_command_runs_a_bim_config(tmp_path: Path) -> None:
-    config = write(tmp_path / "bim.toml", THEORY_TOML.replace('"theory"', '"bim"'))
+    config = write(tmp_path / "bim.toml", BIM_TOML)
     out = tmp_path / "theory.nc"
     result = runner.invoke(app, ["theory", str(config), "--out", str(out), "-q"])
     assert result.exit_code == 0, result.stderr
@@ -265,7 +266,7 @@ def test_killed_bim_run_resumes_bitwise(tmp_path: Path) -> None:
     import signal
     import time
 
-    text = THEORY_TOML.replace('"theory"', '"bim"').replace("t_end = 1.0", "t_end = 3.0")
+    text = BIM_TOML.replace("t_end = 1.0", "t_end = 3.0")
     config = write(tmp_path / "bim.toml", text + "points = 32\ncheckpoint_every = 40\n")
     out = tmp_path / "killed.nc"
     ckpt = tmp_path / "killed.nc.ckpt"

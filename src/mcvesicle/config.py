@@ -264,7 +264,7 @@ class Config(BaseModel):
                     "(an exact circle is degenerate: tension cannot stop a mode-2 deformation "
                     "at zero excess length)"
                 )
-            top = max([self.membrane.max_mode] + [m.mode for m in self.initial.shape] + [2])
+            top = self.highest_mode
             if 2 * top + 2 > self.numerics.points:
                 raise ValueError(
                     f"numerics.points ({self.numerics.points}) cannot resolve mode {top}: "
@@ -277,7 +277,7 @@ class Config(BaseModel):
                 raise ValueError("physics.flow: the theory engine supports only 'shear'")
             if self.physics.reduced_area >= 1.0:
                 raise ValueError("physics.reduced_area: the theory needs a value below 1")
-            top = max([self.membrane.max_mode] + [m.mode for m in self.initial.shape] + [2])
+            top = self.highest_mode
             if self.numerics.modes is not None and self.numerics.modes < top:
                 raise ValueError(
                     f"numerics.modes ({self.numerics.modes}) must be >= the highest mode used "
@@ -290,8 +290,12 @@ class Config(BaseModel):
         """Shape modes the theory engine carries: the configured number or a safe default."""
         if self.numerics.modes is not None:
             return self.numerics.modes
-        top = max([self.membrane.max_mode] + [m.mode for m in self.initial.shape] + [2])
-        return max(6, top + 2)
+        return max(6, self.highest_mode + 2)
+
+    @property
+    def highest_mode(self) -> int:
+        """The highest Fourier mode of the material fields and the initial shape (at least 2)."""
+        return max([self.membrane.max_mode] + [m.mode for m in self.initial.shape] + [2])
 
     def to_toml(self) -> str:
         """The canonical configuration as TOML (reads back to an equal Config)."""

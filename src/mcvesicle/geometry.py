@@ -25,14 +25,6 @@ from .errors import DegenerateShapeError
 Array = NDArray[np.float64]
 
 
-def wavenumbers(n: int) -> Array:
-    """Integer wavenumbers of an n-point FFT, with the Nyquist mode zeroed (odd derivatives)."""
-    k = np.asarray(np.fft.fftfreq(n, d=1.0 / n), dtype=np.float64)
-    if n % 2 == 0:
-        k[n // 2] = 0.0
-    return k
-
-
 def fourier_derivative(f: ArrayLike, order: int = 1) -> Array:
     """Spectral derivative d^order f / d alpha^order of periodic samples along the last axis.
 

@@ -42,11 +42,6 @@ def amplitude_from_paper(eps: float, bar: float) -> float:
     return eps * bar
 
 
-def strain_from_paper_time(eps: float, t_paper: float) -> float:
-    """Strain t = tau = eps * t_paper."""
-    return eps * t_paper
-
-
 def kappa_bar_over_c(amplitude: float, capillary: float) -> float:
     """kappa_bar / C = (eps kappa_bar) / (eps C): the M = 2 control parameter, split-free."""
     return amplitude / capillary

@@ -18,6 +18,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import trapezoid
 
+from .geometry import fold_inclination
+
 __all__ = ["REGIMES", "RegimeSummary", "classify", "fold_angle"]
 
 REGIMES: tuple[str, ...] = ("tank-treading", "swinging", "trembling", "tumbling")
@@ -47,10 +49,7 @@ class RegimeSummary:
 
 def fold_angle(phi: ArrayLike) -> FloatArray | float:
     """Fold angles into (-pi/2, pi/2] (an inclination angle is defined modulo pi)."""
-    p = np.asarray(phi, dtype=np.float64)
-    f = p - np.pi * np.ceil((p - _HALF_PI) / np.pi)
-    f = np.where(f > _HALF_PI, f - np.pi, f)
-    f = np.where(f <= -_HALF_PI, f + np.pi, f)
+    f = fold_inclination(phi)
     return f if f.ndim else float(f)
 
 
