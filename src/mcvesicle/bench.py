@@ -12,6 +12,7 @@ from collections.abc import Callable
 from functools import partial
 
 import numpy as np
+from scipy.linalg import lu_factor
 from threadpoolctl import threadpool_limits
 
 
@@ -67,18 +68,37 @@ def bim_rows() -> list[Row]:
     from .engines.bim.run import run_bim, run_bim_ensemble
 
     rows = []
-    # 1000 steps at N = 64; start-up (imports, first matrices) excluded by a warm-up run.
+    # 1000 steps at N = 64 (imports and compilation excluded by a warm-up run). The stepping
+    # cost excludes the start-up too: it is timed from the first progress report (step 10).
     cfg = _shear_065(64, 10.0)
     run_bim(_shear_065(64, 0.05))
-    start = time.perf_counter()
-    ds = run_bim(cfg)
-    wall = time.perf_counter() - start
+    # The yardstick: one dense LU factorisation of the 3N x 3N system at N = 64,
+    # timed in turn with the runs (this machine's speed drifts by tens of per cent).
+    a = np.random.default_rng(0).random((192, 192))
+    best_wall, best_stepping, t_lu = np.inf, np.inf, np.inf
+    for _ in range(3):
+        marks: list[tuple[float, float]] = []
+
+        def mark(fraction: float, marks: list[tuple[float, float]] = marks) -> None:
+            marks.append((fraction, time.perf_counter()))
+
+        start = time.perf_counter()
+        ds = run_bim(cfg, progress=mark)
+        best_wall = min(best_wall, time.perf_counter() - start)
+        (f0, t0), (f1, t1) = marks[0], marks[-1]
+        best_stepping = min(best_stepping, (t1 - t0) / (f1 - f0))
+        t_lu = min(t_lu, _best_of(lambda: [lu_factor(a, check_finite=False)
+                                           for _ in range(100)], repeat=1) / 100)
     area = ds["area"].values
     length = ds["length"].values
     rows.append(("bim, R_A 0.65, lambda 1, Ca 10, N 64, dt 0.01, 1000 steps, SBDF2",
-                 f"{wall:.2f} s",
-                 f"area err {np.max(np.abs(area / area[0] - 1)):.1e}, "
+                 f"{best_wall:.2f} s",
+                 f"stepping {best_stepping:.3f} s; area err "
+                 f"{np.max(np.abs(area / area[0] - 1)):.1e}, "
                  f"length err {np.max(np.abs(length / length[0] - 1)):.1e}"))
+    rows.append(("dense LU factorisation of one 3N x 3N system, N = 64",
+                 f"{t_lu * 1e3:.3f} ms",
+                 f"stepping cost = {best_stepping / (1000 * t_lu):.2f} LU per step"))
     for n in (32, 64, 128, 256):
         steps = 200 if n < 256 else 50
         short, long = _shear_065(n, 0.01), _shear_065(n, 0.01 * (steps + 1))
@@ -97,10 +117,6 @@ def bim_rows() -> list[Row]:
     rows.append((f"bim, ensemble of {k}, N 32, {steps} steps", f"{t_ensemble:.2f} s",
                  f"{t_ensemble / k / steps * 1e3:.2f} ms per vesicle-step, "
                  f"{t_single / t_ensemble:.1f}x cheaper"))
-    # A dense LU of the full 3N system at N = 64, the yardstick for a step.
-    a = np.random.default_rng(0).random((192, 192))
-    t_lu = _best_of(lambda: [np.linalg.solve(a, a[:, 0]) for _ in range(100)]) / 100
-    rows.append(("dense LU solve of one 3N x 3N system, N = 64", f"{t_lu * 1e3:.3f} ms", ""))
     return rows
 
 

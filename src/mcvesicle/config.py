@@ -156,6 +156,8 @@ class Numerics(BaseModel):
     length_tol: Float = Field(default=1e-2, gt=0.0)
     checkpoint_every: Int = Field(default=500, ge=1)
     reparametrize_every: Int = Field(default=0, ge=0)  # steps; 0: points stay material
+    linear_solver: Literal["gmres", "direct"] = "gmres"  # bim: how each step's system is solved
+    linear_tol: Float = Field(default=1e-12, ge=1e-15, le=1e-6)  # gmres relative residual
 
     @model_validator(mode="after")
     def _steps(self) -> Numerics:

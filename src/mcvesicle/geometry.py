@@ -15,6 +15,7 @@ the inclination angle is that of the long axis of the ellipse with the same iner
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -42,6 +43,30 @@ def fourier_derivative(f: ArrayLike, order: int = 1) -> Array:
     return np.fft.irfft(np.fft.rfft(f, axis=-1) * (1j * k[: n // 2 + 1]) ** order, n=n, axis=-1)
 
 
+#: Up to this many points, derivatives are taken by one product with dense spectral
+#: differentiation matrices, which costs less than FFTs at these sizes (per-call overhead).
+DENSE_DERIVATIVES_MAX = 256
+
+
+@lru_cache(maxsize=32)
+def _derivative_matrices(n: int) -> Array:
+    """[D1^T | D2^T], (N, 2N): the exact matrices of fourier_derivative of orders 1 and 2."""
+    eye = np.eye(n)
+    mats = np.concatenate([fourier_derivative(eye, 1), fourier_derivative(eye, 2)], axis=1)
+    mats.setflags(write=False)
+    return mats
+
+
+def _first_two_derivatives(x: Array, y: Array) -> tuple[Array, Array, Array, Array]:
+    """(x', y', x'', y'') along the last axis, as fourier_derivative computes them."""
+    n = x.shape[-1]
+    if n > DENSE_DERIVATIVES_MAX:
+        return (fourier_derivative(x), fourier_derivative(y), fourier_derivative(x, 2),
+                fourier_derivative(y, 2))
+    d = np.stack([x, y], axis=-2) @ _derivative_matrices(n)  # (..., 2, 2N)
+    return d[..., 0, :n], d[..., 1, :n], d[..., 0, n:], d[..., 1, n:]
+
+
 def _trapezoid(f: Array) -> Array:
     """Integral over one period of samples equispaced in alpha on [0, 2 pi)."""
     return f.sum(axis=-1) * (2.0 * np.pi / f.shape[-1])
@@ -67,8 +92,7 @@ class Curve:
         y = np.asarray(y, dtype=float)
         if x.shape != y.shape or x.shape[-1] < 4:
             raise ValueError("x and y must have the same shape with at least 4 points")
-        dx, dy = fourier_derivative(x), fourier_derivative(y)
-        ddx, ddy = fourier_derivative(x, 2), fourier_derivative(y, 2)
+        dx, dy, ddx, ddy = _first_two_derivatives(x, y)
         speed = np.hypot(dx, dy)
         return cls(x, y, dx, dy, speed, (dx * ddy - dy * ddx) / speed**3)
 

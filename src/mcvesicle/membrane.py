@@ -29,7 +29,7 @@ the same -X_ssss form for uniform membranes). All arrays may carry a leading bat
 from __future__ import annotations
 
 from dataclasses import dataclass
-from functools import lru_cache
+from functools import cached_property, lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -73,14 +73,29 @@ class MembraneOperators:
     where ``bending`` is block diagonal with ``bending_block`` on both components;
     ``tension @ sigma`` is the tension force d(sigma s*)/ds; ``stretch @ X`` is
     s* . dX/dalpha, the local length element of X; the paper's tension is
-    sigma + ``tension_shift``.
+    sigma + ``tension_shift``. The dense matrices are formed on first use: a time stepper
+    that only applies them uses the factors ``d_s``, ``b``, ``inv_ca`` and the tangent.
     """
 
-    bending_block: Array  # (..., N, N): the bending operator on each component
+    d_s: Array  # (..., N, N): d/ds = diag(1/|X*_alpha|) d/dalpha
+    b: Array  # (..., N)
+    inv_ca: Array  # (..., 1)
+    tangent: tuple[Array, Array]  # s*, each (..., N)
     bending_rhs: Array  # (..., 2N)
-    tension: Array  # (..., 2N, N)
-    stretch: Array  # (..., N, 2N)
     tension_shift: Array  # (..., N)
+
+    def select(self, index: NDArray[np.intp]) -> MembraneOperators:
+        """The operators of the vesicles ``index`` of a batch (leading axis)."""
+        tx, ty = self.tangent
+        return MembraneOperators(self.d_s[index], self.b[index], self.inv_ca[index],
+                                 (tx[index], ty[index]), self.bending_rhs[index],
+                                 self.tension_shift[index])
+
+    @cached_property
+    def bending_block(self) -> Array:
+        """(..., N, N): -(1/Ca) D_ss b D_ss, the bending operator on each component."""
+        dss = self.d_s @ self.d_s
+        return -(dss @ _diag_left(self.b, dss)) * self.inv_ca[..., None]
 
     @property
     def bending(self) -> Array:
@@ -92,19 +107,36 @@ class MembraneOperators:
             axis=-2,
         )
 
+    @cached_property
+    def tension(self) -> Array:
+        """(..., 2N, N): sigma -> d(sigma s*)/ds."""
+        tx, ty = self.tangent
+        return np.concatenate([self.d_s * tx[..., None, :], self.d_s * ty[..., None, :]],
+                              axis=-2)
+
+    @cached_property
+    def stretch(self) -> Array:
+        """(..., N, 2N): X -> s* . dX/dalpha."""
+        tx, ty = self.tangent
+        da = differentiation_matrix(self.d_s.shape[-1])
+        return np.concatenate([_diag_left(tx, da), _diag_left(ty, da)], axis=-1)
+
+
+def _as_field(v: ArrayLike, shape: tuple[int, ...]) -> Array:
+    """v as a float array of the given shape (broadcast only when needed: a hot path)."""
+    v = np.asarray(v, dtype=float)
+    return v if v.shape == shape else np.broadcast_to(v, shape)
+
 
 def membrane_operators(
     curve: Curve, b: ArrayLike, h: ArrayLike, capillary: ArrayLike
 ) -> MembraneOperators:
     """Assemble the frozen-geometry operators at the curve X* (batched)."""
     n = curve.n_points
-    b = np.broadcast_to(np.asarray(b, dtype=float), curve.x.shape)
-    h = np.broadcast_to(np.asarray(h, dtype=float), curve.x.shape)
-    inv_ca = 1.0 / np.asarray(capillary, dtype=float)[..., None]
-    da = np.broadcast_to(differentiation_matrix(n), (*curve.x.shape, n))
-    ds = _diag_left(1.0 / curve.speed, da)
-    dss = ds @ ds
-    block = -(dss @ _diag_left(b, dss)) * inv_ca[..., None]
+    b, h = (_as_field(v, curve.x.shape) for v in (b, h))
+    inv_ca = _as_field(1.0 / np.asarray(capillary, dtype=float)[..., None],
+                       (*curve.x.shape[:-1], 1))
+    ds = _diag_left(1.0 / curve.speed, differentiation_matrix(n))
     bh = b * h
     bh_s = (ds @ bh[..., None])[..., 0]
     bh_ss = (ds @ bh_s[..., None])[..., 0]
@@ -112,10 +144,8 @@ def membrane_operators(
     nx, ny = curve.normal
     fn0, ft0 = -bh_ss, -curve.curvature * bh_s
     bending_rhs = np.concatenate([nx * fn0 + tx * ft0, ny * fn0 + ty * ft0], axis=-1) * inv_ca
-    tension = np.concatenate([ds * tx[..., None, :], ds * ty[..., None, :]], axis=-2)
-    stretch = np.concatenate([_diag_left(tx, da), _diag_left(ty, da)], axis=-1)
     shift = b * curve.curvature**2 * inv_ca
-    return MembraneOperators(block, bending_rhs, tension, stretch, shift)
+    return MembraneOperators(ds, np.ascontiguousarray(b), inv_ca, (tx, ty), bending_rhs, shift)
 
 
 def elastic_force(

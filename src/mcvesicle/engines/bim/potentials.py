@@ -54,6 +54,7 @@ from __future__ import annotations
 
 from functools import lru_cache
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -171,17 +172,40 @@ def single_layer_matrix(curve: Curve) -> Array:
 
     S_ij = s'_j/(4 pi) [ -(1/2)(R_ij - h L_ij + h log rho_ij^2) I + h r_ij r_ij^T / rho_ij^2 ],
     with diagonal limits log rho_ii^2 - L_ii -> log s'_i^2 and r r^T/rho^2 -> t_i t_i^T.
+    The bracket is symmetric in (i, j), so each pair is computed once (compiled: this runs
+    every time step).
     """
     n = curve.n_points
+    batch = curve.x.shape[:-1]
+    flat = [np.ascontiguousarray(a).reshape(-1, n)
+            for a in (curve.x, curve.y, curve.dx, curve.dy, curve.speed)]
+    out = np.empty((flat[0].shape[0], 2 * n, 2 * n))
+    _single_layer_kernel(*flat, _log_split(n), out)
+    return out.reshape(*batch, 2 * n, 2 * n)
+
+
+@numba.njit(cache=True)
+def _single_layer_kernel(x: Array, y: Array, dx: Array, dy: Array, speed: Array,
+                         log_split: Array, out: Array) -> None:
+    k, n = x.shape
     h = 2.0 * np.pi / n
-    rx, ry, r2 = _pairwise(curve)
-    w = (curve.speed / (4.0 * np.pi))[..., None, :]  # source weight s'_j / (4 pi)
-    log_part = np.log(r2)
-    log_part *= h
-    log_part += _log_split(n)
-    log_part *= -0.5 * w
-    np.divide(h * w, r2, out=r2)
-    return _tensor_blocks(r2, rx, ry, log_part)
+    for c in range(k):
+        w = speed[c] / (4.0 * np.pi)
+        for i in range(n):
+            for j in range(i, n):
+                if i == j:
+                    rx, ry = dx[c, i], dy[c, i]
+                else:
+                    rx, ry = x[c, i] - x[c, j], y[c, i] - y[c, j]
+                r2 = rx * rx + ry * ry
+                iso = -0.5 * (log_split[i, j] + h * np.log(r2))
+                gxx = iso + h * rx * rx / r2
+                gxy = h * rx * ry / r2
+                gyy = iso + h * ry * ry / r2
+                out[c, i, j], out[c, n + i, n + j] = gxx * w[j], gyy * w[j]
+                out[c, i, n + j] = out[c, n + i, j] = gxy * w[j]
+                out[c, j, i], out[c, n + j, n + i] = gxx * w[i], gyy * w[i]
+                out[c, j, n + i] = out[c, n + j, i] = gxy * w[i]
 
 
 def double_layer_matrix(curve: Curve) -> Array:

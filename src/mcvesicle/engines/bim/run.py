@@ -17,6 +17,7 @@ import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -33,7 +34,15 @@ from ...geometry import (
 )
 from ...io import make_trajectory
 from .initial import initial_points
-from .solver import Physics, apply_filter, curve_of, hou_li_filter, step
+from .krylov import FrozenLU
+from .solver import (
+    LinearSolver,
+    Physics,
+    area_and_length,
+    curve_of,
+    filter_positions,
+    step,
+)
 from .timestepping import SBDF1, scheme_for, startup_steps
 
 Array = NDArray[np.float64]
@@ -41,7 +50,7 @@ Progress = Callable[[float], None]
 
 #: Configuration fields that must agree across an ensemble (one batched step for all).
 SHARED_NUMERICS = ("points", "dt", "t_end", "order", "startup", "filter", "checkpoint_every",
-                   "reparametrize_every")
+                   "reparametrize_every", "linear_solver", "linear_tol")
 
 
 @dataclass
@@ -64,13 +73,18 @@ class _Frames:
 class _State:
     """Everything a run needs to continue: the history [X^n, X^(n-1)] (K, 2N), the last step
     size, the step index, the material labels and length elements of the points, the status
-    of each vesicle and the frame count at which it stopped, and the saved frames."""
+    of each vesicle and the frame count at which it stopped, the saved frames, and the
+    linear solver's state (the last multiplier, GMRES's initial guess, and its
+    frozen preconditioner)."""
 
     history: list[Array]
     labels: Array
     stretch: Array
     status: list[str]
     stopped: list[int]
+    frozen: FrozenLU
+    multiplier: Array
+    solved: NDArray[np.bool_]  # did the last step's linear solve converge, (K,)
     h_prev: float = 0.0
     step: int = 0
     frames: _Frames = field(default_factory=_Frames)
@@ -78,9 +92,11 @@ class _State:
     def save(self, path: Path) -> None:
         """Write atomically (temporary file, fsync, rename)."""
         tmp = path.with_name(path.name + ".tmp")
+        arrays: dict[str, Any] = {f"frozen_{n}": a for n, a in self.frozen.state().items()}
         with open(tmp, "wb") as fh:
             np.savez(
                 fh,
+                **arrays,
                 history0=self.history[0],
                 history1=self.history[1],
                 labels=self.labels,
@@ -93,6 +109,8 @@ class _State:
                 positions=np.stack(self.frames.positions),
                 tension=np.stack(self.frames.tension),
                 frame_labels=np.stack(self.frames.labels),
+                multiplier=self.multiplier,
+                solved=self.solved,
             )
             fh.flush()
             os.fsync(fh.fileno())
@@ -105,12 +123,18 @@ class _State:
                 raise ValueError(f"checkpoint {path} does not match this configuration")
             frames = _Frames(list(data["time"]), list(data["positions"]),
                              list(data["tension"]), list(data["frame_labels"]))
+            frozen = FrozenLU(k, 3 * n)
+            frozen.restore({name[7:]: data[name] for name in data.files
+                            if name.startswith("frozen_")})
             return cls(
                 history=[data["history0"].copy(), data["history1"].copy()],
                 labels=data["labels"].copy(),
                 stretch=data["stretch"].copy(),
                 status=[str(s) for s in data["status"]],
                 stopped=[int(s) for s in data["stopped"]],
+                frozen=frozen,
+                multiplier=data["multiplier"].copy(),
+                solved=data["solved"].copy(),
                 h_prev=float(data["h_prev"]),
                 step=int(data["step"]),
                 frames=frames,
@@ -205,6 +229,9 @@ def _run(
 
     area0, length0 = curve0.area, curve0.length
     use_filter = num.filter
+    solver = LinearSolver(num.linear_solver, num.linear_tol)
+    area_tol = np.array([c.numerics.area_tol for c in configs])
+    length_tol = np.array([c.numerics.length_tol for c in configs])
     scheme = scheme_for(num.order)
     n_steps = round(num.t_end / dt)
     save_every = configs[0].output.save_every
@@ -213,7 +240,8 @@ def _run(
         state = _State.load(checkpoint, k, n)
     else:
         state = _State([x0, x0], labels=labels0, stretch=curve0.speed, status=["complete"] * k,
-                       stopped=[-1] * k)
+                       stopped=[-1] * k, frozen=FrozenLU(k, 3 * n),
+                       multiplier=np.zeros((k, n)), solved=np.ones(k, dtype=bool))
         state.frames.add(0.0, x0, np.full((k, n), np.nan), labels0)  # no tension yet
     frames = state.frames
     physics = physics_for(state.labels, state.stretch)
@@ -221,9 +249,14 @@ def _run(
     def advance(h: float, first: bool) -> Array:
         coef = SBDF1.coefficients() if first or scheme.order == 1 else (
             scheme.coefficients(h / state.h_prev))
-        x_new, sigma = step(coef, state.history, physics, h)
+        active = np.array([s == "complete" for s in state.status])
+        result = step(coef, state.history, physics, h, solver, state.frozen, state.multiplier,
+                      active)
+        x_new, sigma = result.positions, result.tension
+        state.multiplier = result.multiplier
+        state.solved = result.converged
         if use_filter:
-            x_new = apply_filter(x_new, hou_li_filter(n, h))
+            x_new = filter_positions(x_new, h)
         for i, s in enumerate(state.status):  # failed vesicles keep their last state
             if s != "complete":
                 x_new[i] = state.history[0][i]
@@ -234,13 +267,18 @@ def _run(
 
     def monitor(t: float) -> None:
         x = state.history[0]
-        c = curve_of(x)
-        area_err = np.abs(c.area / area0 - 1.0)
-        length_err = np.abs(c.length / length0 - 1.0)
-        for i in range(k):
+        area, length = area_and_length(x)
+        area_err = np.abs(area / area0 - 1.0)
+        length_err = np.abs(length / length0 - 1.0)
+        finite = np.all(np.isfinite(x), axis=1)
+        suspect = ~finite | (area_err > area_tol) | (length_err > length_tol) | ~state.solved
+        for i in map(int, np.flatnonzero(suspect)):
             if state.status[i] != "complete":
                 continue
-            if not np.all(np.isfinite(x[i])):
+            if not state.solved[i]:
+                state.status[i] = (f"failed: GMRES did not reach numerics.linear_tol at "
+                                   f"t = {t:.6g}")
+            elif not finite[i]:
                 state.status[i] = f"failed: non-finite positions at t = {t:.6g}"
             elif area_err[i] > configs[i].numerics.area_tol:
                 state.status[i] = (f"failed: area error {area_err[i]:.3g} exceeds "
@@ -270,6 +308,7 @@ def _run(
         if num.reparametrize_every and state.step % num.reparametrize_every == 0:
             state.history, state.labels = _reparametrize(state.history, state.labels)
             state.stretch = curve_of(state.history[0]).speed
+            state.frozen = FrozenLU(k, 3 * n)  # made for the old points: renew
             physics = physics_for(state.labels, state.stretch)
         if checkpoint is not None and state.step % num.checkpoint_every == 0:
             state.save(checkpoint)

@@ -11,6 +11,11 @@ where F_b X + f_b0 is the frozen-geometry bending force and T sigma the tension 
 (:mod:`mcvesicle.membrane`). The second line is local inextensibility written for the new
 positions: the length element of every material point keeps its initial value l0, which
 also removes any drift of the length element left by earlier steps.
+
+The system is solved either by a dense LU (``direct``) or, by default, by GMRES
+preconditioned with the LU factors of an earlier step's matrix (``gmres``, see
+:class:`LinearSolver` and :mod:`.krylov`): the same solution to a relative residual of
+1e-12, at a fraction of an LU per step.
 """
 
 from __future__ import annotations
@@ -21,9 +26,10 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import NDArray
 
-from ...geometry import Curve
-from ...membrane import membrane_operators
+from ...geometry import DENSE_DERIVATIVES_MAX, Curve
+from ...membrane import MembraneOperators, differentiation_matrix, membrane_operators
 from .flows import background_velocity
+from .krylov import FrozenLU, KrylovResult, apply_system, gmres
 from .potentials import double_layer_matrix, single_layer_matrix
 from .timestepping import Coefficients
 
@@ -47,6 +53,7 @@ class Physics:
 FILTER_STRAIN = 0.01
 
 
+@lru_cache(maxsize=64)
 def hou_li_filter(n: int, h: float = FILTER_STRAIN) -> Array:
     """Spectral filter exp(-36 (|k|/(N/2))^36 h/0.01) (Hou, Lowengrub & Shelley 1994).
 
@@ -56,7 +63,9 @@ def hou_li_filter(n: int, h: float = FILTER_STRAIN) -> Array:
     dissipation per unit strain and does not spoil the temporal order of the scheme.
     """
     k = np.arange(n // 2 + 1) / (n / 2)
-    return np.exp(-36.0 * k**36 * (h / FILTER_STRAIN))
+    weights = np.exp(-36.0 * k**36 * (h / FILTER_STRAIN))
+    weights.setflags(write=False)
+    return weights
 
 
 def apply_filter(xs: Array, weights: Array) -> Array:
@@ -66,7 +75,27 @@ def apply_filter(xs: Array, weights: Array) -> Array:
     return out.reshape(xs.shape)
 
 
-@lru_cache(maxsize=16)
+@lru_cache(maxsize=64)
+def filter_matrix(n: int, h: float = FILTER_STRAIN) -> Array:
+    """The transposed circulant of :func:`hou_li_filter`: ``x @ F`` filters samples x (N,)."""
+    f = apply_filter(np.eye(2 * n)[:n], hou_li_filter(n, h))[:, :n]
+    f.setflags(write=False)
+    return f
+
+
+def filter_positions(xs: Array, h: float) -> Array:
+    """Filter stacked positions (..., 2N) with :func:`hou_li_filter` for a step h.
+
+    Up to :data:`~mcvesicle.geometry.DENSE_DERIVATIVES_MAX` points by one product with the
+    dense filter matrix (cheaper than two FFTs at these sizes), by FFT above.
+    """
+    n = xs.shape[-1] // 2
+    if n > DENSE_DERIVATIVES_MAX:
+        return apply_filter(xs, hou_li_filter(n, h))
+    return (xs.reshape(*xs.shape[:-1], 2, n) @ filter_matrix(n, h)).reshape(xs.shape)
+
+
+@lru_cache(maxsize=64)
 def _identity(n: int) -> Array:
     eye = np.eye(n)
     eye.setflags(write=False)
@@ -78,43 +107,160 @@ def curve_of(xs: Array) -> Curve:
     return Curve.from_points(xs[..., :n], xs[..., n:])
 
 
-def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float
-         ) -> tuple[Array, Array]:
-    """Advance one step of size dt; returns (X^(n+1), sigma^(n+1)), shapes (K, 2N), (K, N)."""
+def area_and_length(xs: Array) -> tuple[Array, Array]:
+    """Enclosed area and length of stacked positions (..., 2N), as :class:`Curve` gives them
+    (spectral derivative, trapezoidal rule), without the rest of the geometry."""
+    n = xs.shape[-1] // 2
+    d = xs.reshape(*xs.shape[:-1], 2, n) @ differentiation_matrix(n).T
+    x, y, dx, dy = xs[..., :n], xs[..., n:], d[..., 0, :], d[..., 1, :]
+    h = 2.0 * np.pi / n
+    return 0.5 * h * np.sum(x * dy - y * dx, axis=-1), h * np.sum(np.hypot(dx, dy), axis=-1)
+
+
+@dataclass(frozen=True)
+class System:
+    """The step's linear system M v = rhs for v = [X^(n+1); sigma], (K, 3N), on a frozen X*.
+
+    M = [[gamma0 A - dt S K, -dt S T], [Sigma, 0]] with K the bending operator on both
+    components, T the tension operator and Sigma the length-element operator.
+    """
+
+    gamma0: float
+    dt: float
+    single: Array  # S, (K, 2N, 2N)
+    a_op: Array | None  # A, (K, 2N, 2N); None for lam = 1 (A = I)
+    ops: MembraneOperators  # K, T and Sigma, batched over K
+    rhs: Array  # (K, 3N)
+
+    def _factors(self) -> tuple[Array, ...]:
+        tx, ty = self.ops.tangent
+        n = self.ops.d_s.shape[-1]
+        return (self.single, np.ascontiguousarray(self.ops.d_s), differentiation_matrix(n),
+                self.ops.b, np.ascontiguousarray(self.ops.inv_ca[:, 0]),
+                np.ascontiguousarray(tx), np.ascontiguousarray(ty),
+                np.empty((0, 0, 0)) if self.a_op is None else self.a_op)
+
+    def matvec(self, v: Array) -> Array:
+        """M v for every system (K, 3N), without forming M (:func:`.krylov.apply_system`)."""
+        out = np.empty_like(v)
+        apply_system(*self._factors(), self.gamma0, self.dt, v, out)
+        return out
+
+    def gmres(self, frozen: FrozenLU, guess: Array, tol: float, maxiter: int,
+              active: NDArray[np.bool_]) -> KrylovResult:
+        """Solve by GMRES preconditioned with ``frozen`` (:func:`.krylov.gmres`)."""
+        return gmres(self._factors(), self.gamma0, self.dt, frozen, self.rhs, guess, tol,
+                     maxiter, active)
+
+    def matrix(self, which: NDArray[np.bool_] | None = None) -> Array:
+        """M as a dense (K', 3N, 3N) array, for all K systems or those selected by ``which``."""
+        index = np.arange(self.rhs.shape[0]) if which is None else np.flatnonzero(which)
+        ops = self.ops.select(index)
+        single, block = self.single[index], ops.bending_block
+        k, n2, _ = single.shape
+        n = n2 // 2
+        m = np.empty((k, 3 * n, 3 * n))
+        # S @ blockdiag(K, K) = [S[:, :N] K, S[:, N:] K]: half the work of the full product.
+        np.matmul(single[:, :, :n], block, out=m[:, :n2, :n])
+        np.matmul(single[:, :, n:], block, out=m[:, :n2, n:n2])
+        m[:, :n2, :n2] *= -self.dt
+        m[:, :n2, :n2] += self.gamma0 * (
+            _identity(n2) if self.a_op is None else self.a_op[index])
+        np.matmul(single, ops.tension, out=m[:, :n2, n2:])
+        m[:, :n2, n2:] *= -self.dt
+        m[:, n2:, :n2] = ops.stretch
+        m[:, n2:, n2:] = 0.0
+        return m
+
+
+def _apply(matrix: Array, v: Array) -> Array:
+    return np.matmul(matrix, v[..., None])[..., 0]
+
+
+@dataclass(frozen=True)
+class StepResult:
+    positions: Array  # X^(n+1), (K, 2N)
+    multiplier: Array  # sigma^(n+1), the Lagrange multiplier, (K, N)
+    tension: Array  # the paper's tension sigma + b H^2 / Ca, (K, N)
+    converged: NDArray[np.bool_]  # the linear solve reached its tolerance, (K,)
+
+
+@dataclass(frozen=True)
+class LinearSolver:
+    """How the step's system is solved.
+
+    ``direct``: one dense LU per step. ``gmres``: GMRES preconditioned by the frozen LU factors
+    of an earlier step (:mod:`.krylov`), to a relative residual ``tol``; the factors are renewed
+    after a solve that needed more than ``renew_after`` iterations, or that did not converge
+    in ``maxiter`` (then the step is solved again with fresh factors, in one iteration).
+    """
+
+    method: str = "gmres"
+    tol: float = 1e-12
+    renew_after: int = 8
+    maxiter: int = 30
+
+
+def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float,
+         solver: LinearSolver | None = None, frozen: FrozenLU | None = None,
+         guess_tension: Array | None = None, active: NDArray[np.bool_] | None = None,
+         ) -> StepResult:
+    """Advance one step of size dt.
+
+    ``frozen`` carries the preconditioner from step to step (required for ``gmres``);
+    ``guess_tension`` (the last sigma, before the shift) starts GMRES; ``active`` marks the
+    vesicles whose solution matters (failed ones are carried along unconverged).
+    """
+    solver = solver or LinearSolver("direct")
+    system = assemble(coef, history, physics, dt)
+    k, n3 = system.rhs.shape
+    n2 = 2 * n3 // 3
+    sol: Array
+    if solver.method == "direct":
+        sol = np.asarray(np.linalg.solve(system.matrix(), system.rhs[..., None])[..., 0],
+                         dtype=np.float64)
+        converged = np.ones(k, dtype=bool)
+    else:
+        if frozen is None:
+            raise ValueError("the gmres solver needs a FrozenLU preconditioner")
+        key = (coef.gamma0, dt)
+        live = np.ones(k, dtype=bool) if active is None else active
+        stale = frozen.stale(key) & live
+        if np.any(stale):
+            frozen.renew(system.matrix(stale), key, stale)
+        guess = np.empty((k, n3))
+        guess[:, :n2] = coef.combine(coef.extrapolation, history)
+        guess[:, n2:] = 0.0 if guess_tension is None else guess_tension
+        result = system.gmres(frozen, guess, solver.tol, solver.maxiter, live)
+        retry = ~result.converged
+        slow = result.converged & (result.iterations > solver.renew_after)
+        if np.any(retry | slow):
+            frozen.renew(system.matrix(retry | slow), key, retry | slow)
+        if np.any(retry):  # fresh factors of this very matrix: one iteration
+            again = system.gmres(frozen, result.solution, solver.tol, solver.maxiter, retry)
+            result = KrylovResult(np.where(retry[:, None], again.solution, result.solution),
+                                  result.iterations + again.iterations,
+                                  result.converged | again.converged)
+        sol, converged = result.solution, result.converged
+    return StepResult(sol[:, :n2], sol[:, n2:], sol[:, n2:] + system.ops.tension_shift, converged)
+
+
+def assemble(coef: Coefficients, history: list[Array], physics: Physics, dt: float) -> System:
+    """The step's system on the extrapolated geometry X* (see the module docstring)."""
     xs = coef.combine(coef.extrapolation, history)
     curve = curve_of(xs)
-    k, n2 = xs.shape
-    n = n2 // 2
+    n = xs.shape[-1] // 2
     lam = np.asarray(physics.viscosity_ratio, dtype=float).reshape(-1)
     single = single_layer_matrix(curve)
     ops = membrane_operators(curve, physics.bending, physics.curvature, physics.capillary)
-
-    eye = _identity(n2)
-    if np.all(lam == 1.0):
-        a_op = np.broadcast_to(eye, (k, n2, n2))
-    else:
-        a_op = (0.5 * (1.0 + lam))[:, None, None] * eye - (1.0 - lam)[:, None, None] * (
-            double_layer_matrix(curve)
-        )
+    a_op = None
+    if not np.all(lam == 1.0):
+        a_op = (0.5 * (1.0 + lam))[:, None, None] * _identity(2 * n) - (1.0 - lam)[
+            :, None, None] * double_layer_matrix(curve)
     ux, uy = background_velocity(physics.flow, xs[:, :n], xs[:, n:], physics.width)
-    u_inf = np.concatenate([ux, uy], axis=-1)
-
-    system = np.empty((k, 3 * n, 3 * n))
-    # S @ blockdiag(K, K) = [S[:, :N] K, S[:, N:] K]: half the work of the full product.
-    np.matmul(single[:, :, :n], ops.bending_block, out=system[:, :n2, :n])
-    np.matmul(single[:, :, n:], ops.bending_block, out=system[:, :n2, n:n2])
-    system[:, :n2, :n2] *= -dt
-    system[:, :n2, :n2] += coef.gamma0 * a_op
-    np.matmul(single, ops.tension, out=system[:, :n2, n2:])
-    system[:, :n2, n2:] *= -dt
-    system[:, n2:, :n2] = ops.stretch
-    system[:, n2:, n2:] = 0.0
-    rhs = np.empty((k, 3 * n))
     hist = coef.combine(coef.explicit, history)
-    a_hist = hist if np.all(lam == 1.0) else (a_op @ hist[..., None])[..., 0]
-    rhs[:, :n2] = a_hist + dt * (
-        u_inf + (single @ ops.bending_rhs[..., None])[..., 0]
-    )
-    rhs[:, n2:] = physics.stretch0
-    sol = np.linalg.solve(system, rhs[..., None])[..., 0]
-    return sol[:, :n2], sol[:, n2:] + ops.tension_shift
+    rhs = np.empty((xs.shape[0], 3 * n))
+    rhs[:, : 2 * n] = hist if a_op is None else _apply(a_op, hist)
+    rhs[:, : 2 * n] += dt * (np.concatenate([ux, uy], axis=-1) + _apply(single, ops.bending_rhs))
+    rhs[:, 2 * n:] = physics.stretch0
+    return System(coef.gamma0, dt, single, a_op, ops, rhs)
