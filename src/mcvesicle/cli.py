@@ -1,5 +1,5 @@
 """Command line: ``mcvesicle simulate | theory | config expand | plot | movie | sweep |
-reproduce | demo | bench``.
+infer | reproduce | demo | bench``.
 
 Every user error (bad configuration, missing file, unavailable engine) is one line on
 standard error and exit status 2; nothing is written in that case.
@@ -265,6 +265,87 @@ def bench(
     typer.echo(table)
     if out is not None:
         out.write_text(table + "\n", encoding="utf-8")
+
+
+@app.command()
+def infer(
+    data: Annotated[Path, typer.Argument(metavar="DATA", help="CSV (time, inclination_angle"
+                                         "[, deformation]) or a trajectory (.nc).")],
+    out: Annotated[Path, typer.Option("--out", "-o", help="Fit to write (.json); the plot "
+                                      "goes beside it (.png).")],
+    shear_rate: Annotated[float | None, typer.Option(
+        "--shear-rate", help="Shear rate (1/s): the CSV time is then in seconds.")] = None,
+    time_unit: Annotated[str | None, typer.Option(
+        "--time-unit", help="CSV time in 'seconds' or 'strain' (default: seconds if "
+        "--shear-rate is given, else strain).")] = None,
+    viscosity_ratio: Annotated[float | None, typer.Option(
+        "--viscosity-ratio", help="lambda, if known (else fitted).")] = None,
+    model: Annotated[str, typer.Option(
+        "--model", help="auto (theory, then full simulations if needed), theory or bim.")
+    ] = "auto",
+    c: Annotated[float, typer.Option("--C", help="The paper's C = Ca/eps for the full "
+                                     "simulations.")] = 1.0,
+    h0: Annotated[float, typer.Option("--H0", help="Mean spontaneous curvature a H~ (for "
+                                      "the spontaneous-curvature twin).")] = 0.0,
+    radius: Annotated[float | None, typer.Option(
+        "--radius", help="Vesicle size a = L/(2 pi) in m (with --viscosity, --shear-rate: "
+        "the bending contrast in J and kT).")] = None,
+    viscosity: Annotated[float | None, typer.Option(
+        "--viscosity", help="Outer viscosity in Pa s.")] = None,
+    temperature: Annotated[float, typer.Option("--temperature", help="For k_B T, in K.")
+                           ] = 296.0,
+    quiet: Quiet = False,
+) -> None:
+    """Infer the membrane's material variation from an inclination-angle series."""
+    import io
+    import json
+
+    from .inference.data import read_observation
+    from .inference.fit import Options
+    from .inference.fit import infer as run_inference
+    from .io import write_bytes_atomically
+    from .plots.inference import plot_fit
+
+    _check_out(out, ".json")
+    unit = time_unit or ("seconds" if shear_rate is not None else "strain")
+    if unit not in ("seconds", "strain"):
+        _fail(f"--time-unit: expected 'seconds' or 'strain', got '{unit}'")
+    if model not in ("auto", "theory", "bim"):
+        _fail(f"--model: expected auto, theory or bim, got '{model}'")
+    for name, value in (("--shear-rate", shear_rate), ("--viscosity-ratio", viscosity_ratio),
+                        ("--C", c), ("--radius", radius), ("--viscosity", viscosity),
+                        ("--temperature", temperature)):
+        if value is not None and not value > 0:
+            _fail(f"{name}: must be > 0, got {value}")
+    physical = (radius, viscosity, shear_rate)
+    if (radius is not None or viscosity is not None) and None in physical:
+        _fail("give --radius, --viscosity and --shear-rate together for the bending "
+              "contrast in physical units")
+    with _user_errors():
+        obs = read_observation(data, shear_rate, unit)  # type: ignore[arg-type]
+        options = Options(viscosity_ratio=viscosity_ratio, model=model,  # type: ignore[arg-type]
+                          c=c, h0=h0)
+        start = time.perf_counter()
+
+        def say(message: str) -> None:
+            if not quiet:
+                typer.echo(f"[{time.perf_counter() - start:6.1f} s] {message}", err=True)
+
+        fit = run_inference(obs, options, progress=say)
+    result = fit.to_json(radius, viscosity, shear_rate if radius is not None else None,
+                         temperature)
+    k, m = fit.kappa_bar_over_c, int(fit.mode.value)
+    fig = plot_fit(fit.tau, fit.data, fit.fitted, title=f"{data.name}: {fit.model} fit",
+                   summary=f"M = {m}, kappa_bar/C = {k.value:.3g}, {fit.regime}, "
+                           f"rms {fit.rms:.3g} rad")
+    png = io.BytesIO()
+    fig.savefig(png, format="png")
+    write_bytes_atomically(png.getvalue(), out.with_suffix(".png"))
+    write_bytes_atomically((json.dumps(result, indent=2) + "\n").encode(), out)
+    if not quiet:
+        typer.echo(f"{out}: M = {m}, kappa_bar/C = {k.value:.4g} +- {k.stderr or float('nan'):.2g}"
+                   f", {fit.regime} ({fit.model}, {time.perf_counter() - start:.1f} s)",
+                   err=True)
 
 
 @app.command()

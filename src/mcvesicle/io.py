@@ -271,6 +271,25 @@ def write_netcdf_atomically(ds: xr.Dataset, path: str | os.PathLike[str]) -> Pat
     return target
 
 
+def write_bytes_atomically(data: bytes, path: str | os.PathLike[str]) -> Path:
+    """Write ``data`` to ``path`` through a fsynced temporary file and a rename."""
+    target = Path(path)
+    target.parent.mkdir(parents=True, exist_ok=True)
+    tmp = target.parent / f".{target.name}.{uuid.uuid4().hex}.tmp"
+    try:
+        with open(tmp, "xb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, target)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+    _fsync_directory(target.parent)
+    return target
+
+
 def _fsync_directory(directory: Path) -> None:
     """Best effort: make the rename durable (not possible on every platform)."""
     try:

@@ -1,0 +1,277 @@
+"""Incompressible flow on a staggered (MAC) grid: the fluid part of the level-set engine.
+
+Status: this module is the first building block of the Eulerian engine (issue "level-set
+engine"); the interface transport and the membrane forces are not written yet, so there is
+no ``engine = "levelset"``. It is verified on its own (tests/test_levelset_fluid.py).
+
+Setting. A box x in [0, L_x) (periodic) by y in [-L_y/2, L_y/2] between walls moving with
+velocities ``wall_speed * (+-L_y/2)`` (simple shear of unit rate for wall_speed = 1).
+Matched density, Reynolds number Re = rho shear_rate a^2 / mu_out, viscosity mu(x, y) given
+at cell centres in units of mu_out. Square cells of side h; u lives on the x-faces
+(x_i = i h, y_j = -L_y/2 + (j + 1/2) h), v on the y-faces (x_i + h/2, -L_y/2 + j h, with
+v = 0 on the walls j = 0, N_y), p at the centres.
+
+Scheme (incremental pressure correction, first order in time), for a body force f:
+
+    Re (u* - u^n)/dt + Re (u^n . grad) u^n = -grad p^n + div(mu (grad u* + grad u*^T)) + f
+    lap(dp) = (Re/dt) div u*,   u^(n+1) = u* - (dt/Re) grad dp,   p^(n+1) = p^n + dp.
+
+The viscous step couples u and v through the full stress; its symmetric positive definite
+matrix is solved by conjugate gradients preconditioned with smoothed-aggregation algebraic
+multigrid (pyamg). The pressure Poisson problem (Neumann at the walls) has constant
+coefficients and is solved exactly by an FFT in x and a DCT-II in y. Viscosities on cell
+corners (where the shear stress lives) are harmonic means of the four cells around them,
+which makes a layered flow exact (test_two_viscosity_couette_is_exact).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+import pyamg
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from scipy.fft import dct, fft, idct, ifft
+from scipy.sparse.linalg import cg
+
+Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Grid:
+    """nx x ny square cells of side h = width / nx; height = ny h."""
+
+    nx: int
+    ny: int
+    width: float
+
+    def __post_init__(self) -> None:
+        if self.nx < 4 or self.ny < 4:
+            raise ValueError("the grid needs at least 4 x 4 cells")
+
+    @property
+    def h(self) -> float:
+        return self.width / self.nx
+
+    @property
+    def height(self) -> float:
+        return self.ny * self.h
+
+    @cached_property
+    def u_points(self) -> tuple[Array, Array]:
+        """(x, y) of the u unknowns, each (ny, nx)."""
+        x = np.arange(self.nx) * self.h
+        y = -self.height / 2 + (np.arange(self.ny) + 0.5) * self.h
+        return np.meshgrid(x, y)
+
+    @cached_property
+    def v_points(self) -> tuple[Array, Array]:
+        """(x, y) of the v values including the walls, each (ny + 1, nx)."""
+        x = (np.arange(self.nx) + 0.5) * self.h
+        y = -self.height / 2 + np.arange(self.ny + 1) * self.h
+        return np.meshgrid(x, y)
+
+    @cached_property
+    def centres(self) -> tuple[Array, Array]:
+        x = (np.arange(self.nx) + 0.5) * self.h
+        y = -self.height / 2 + (np.arange(self.ny) + 0.5) * self.h
+        return np.meshgrid(x, y)
+
+
+@dataclass
+class FlowState:
+    u: Array  # (ny, nx)
+    v: Array  # (ny + 1, nx), rows 0 and ny are the walls (zero)
+    p: Array  # (ny, nx)
+
+
+def divergence(grid: Grid, u: Array, v: Array) -> Array:
+    """Discrete divergence at the cell centres, (ny, nx)."""
+    return ((np.roll(u, -1, axis=1) - u) + (v[1:] - v[:-1])) / grid.h
+
+
+class PressureSolver:
+    """Exact inverse of the 5-point Laplacian at cell centres (periodic x, Neumann y)."""
+
+    def __init__(self, grid: Grid) -> None:
+        h = grid.h
+        kx = 2.0 * (np.cos(2 * np.pi * np.arange(grid.nx) / grid.nx) - 1.0) / h**2
+        ky = 2.0 * (np.cos(np.pi * np.arange(grid.ny) / grid.ny) - 1.0) / h**2
+        eig = ky[:, None] + kx[None, :]
+        eig[0, 0] = 1.0  # the constant mode: fixed to zero mean below
+        self._inverse = 1.0 / eig
+        self._inverse[0, 0] = 0.0
+
+    def solve(self, rhs: Array) -> Array:
+        coef = dct(fft(rhs, axis=1), type=2, axis=0, norm="ortho")
+        return np.real(idct(ifft(coef * self._inverse, axis=1), type=2, axis=0, norm="ortho"))
+
+
+def _corner_viscosity(mu: Array) -> Array:
+    """Harmonic mean of the four cells around each corner (x_i, y_(j+1/2)), (ny - 1, nx).
+
+    Corners on the walls are not needed (the wall value of u enters through a ghost row).
+    """
+    a, b = mu[:-1], mu[1:]
+    four = 1 / a + 1 / np.roll(a, 1, axis=1) + 1 / b + 1 / np.roll(b, 1, axis=1)
+    return 4.0 / four
+
+
+def _wall_corner_viscosity(mu_row: Array) -> Array:
+    return 2.0 / (1 / mu_row + 1 / np.roll(mu_row, 1))
+
+
+class ViscousSolver:
+    """The implicit viscous step (Re/dt) w - div(mu (grad w + grad w^T)) = rhs for w = (u, v).
+
+    Assembled as a sparse SPD matrix on the unknowns [u (ny nx); v interior ((ny-1) nx)];
+    the wall values of u enter the right-hand side.
+    """
+
+    def __init__(self, grid: Grid, mu: Array, mass: float, tol: float = 1e-10) -> None:
+        self.grid, self.mass, self.tol = grid, mass, tol
+        self.matrix, self._wall_weights = self._assemble(mu)
+        self._amg = pyamg.smoothed_aggregation_solver(self.matrix, symmetry="symmetric")
+
+    def _assemble(self, mu: Array) -> tuple[sp.csr_matrix, tuple[Array, Array]]:
+        g = self.grid
+        nx, ny, h = g.nx, g.ny, g.h
+        nu = ny * nx
+        iu = np.arange(nu).reshape(ny, nx)
+        iv = nu + np.arange((ny - 1) * nx).reshape(ny - 1, nx)  # v rows 1..ny-1
+        Index = NDArray[np.intp]
+        rows: list[Index] = []
+        cols: list[Index] = []
+        vals: list[Array] = []
+
+        def add(r: Index, c: Index, w: Array | float) -> None:
+            rows.append(r.ravel())
+            cols.append(c.ravel())
+            vals.append(np.broadcast_to(w, r.shape).ravel())
+
+        mc = _corner_viscosity(mu)  # corners between u rows j and j+1, at x_i
+        m_bottom = _wall_corner_viscosity(mu[0])
+        m_top = _wall_corner_viscosity(mu[-1])
+        # x-momentum at u_(j,i): d/dx(2 mu du/dx) + d/dy(mu (du/dy + dv/dx)).
+        e = np.roll(iu, -1, axis=1)
+        w = np.roll(iu, 1, axis=1)
+        mu_e, mu_w = mu, np.roll(mu, 1, axis=1)  # the cells east and west of face i
+        add(iu, iu, self.mass + 2 * (mu_e + mu_w) / h**2)
+        add(iu, e, -2 * mu_e / h**2)
+        add(iu, w, -2 * mu_w / h**2)
+        # d/dy(mu du/dy): north corners j+1/2 (interior for j < ny-1), south j-1/2.
+        mn = np.vstack([mc, m_top[None, :]])
+        ms = np.vstack([m_bottom[None, :], mc])
+        # Walls through ghost values u_ghost = 2 u_wall - u: the wall flux is
+        # mu (u_wall - u)/(h/2), i.e. coefficient 2 mu / h^2.
+        diag = np.zeros((ny, nx))
+        diag[:-1] += mn[:-1] / h**2
+        diag[1:] += ms[1:] / h**2
+        diag[-1] += 2 * mn[-1] / h**2
+        diag[0] += 2 * ms[0] / h**2
+        add(iu, iu, diag)
+        add(iu[:-1], iu[1:], -mc / h**2)
+        add(iu[1:], iu[:-1], -mc / h**2)
+        # d/dy(mu dv/dx) at u_(j,i): corners j+1/2 use v rows j+1 at x_i +- h/2.
+        # dv/dx at corner (x_i, y_(j+1/2)) = (v_(j+1, i) - v_(j+1, i-1)) / h (v cols at
+        # x_i + h/2 index i). North corner: +mu/h^2 (v_(j+1,i) - v_(j+1,i-1)); south: minus.
+        for sign, corner_mu, vrow, urows in (
+            (+1, mc, iv, iu[:-1]),  # north corner of u rows 0..ny-2 -> v rows 1..ny-1
+            (-1, mc, iv, iu[1:]),  # south corner of u rows 1..ny-1 -> v rows 1..ny-1
+        ):
+            add(urows, vrow, -sign * corner_mu / h**2)
+            add(urows, np.roll(vrow, 1, axis=1), sign * corner_mu / h**2)
+        # y-momentum at v_(j,i), j = 1..ny-1: d/dy(2 mu dv/dy) + d/dx(mu (du/dy + dv/dx)).
+        mu_n, mu_s = mu[1:], mu[:-1]  # cells above and below face j
+        add(iv, iv, self.mass + 2 * (mu_n + mu_s) / h**2)
+        add(iv[:-1], iv[1:], -2 * mu_n[:-1] / h**2)
+        add(iv[1:], iv[:-1], -2 * mu_s[1:] / h**2)
+        # d/dx(mu dv/dx): corners at x_i (west, index i) and x_(i+1) (east, index i+1).
+        m_west, m_east = mc, np.roll(mc, -1, axis=1)
+        add(iv, iv, (m_west + m_east) / h**2)
+        add(iv, np.roll(iv, -1, axis=1), -m_east / h**2)
+        add(iv, np.roll(iv, 1, axis=1), -m_west / h**2)
+        # d/dx(mu du/dy): corner (x_i, y_j) has du/dy = (u_(j,i) - u_(j-1,i))/h.
+        for sign, corner_mu, shift in ((+1, m_east, -1), (-1, m_west, 0)):
+            add(iv, np.roll(iu[1:], shift, axis=1), -sign * corner_mu / h**2)
+            add(iv, np.roll(iu[:-1], shift, axis=1), sign * corner_mu / h**2)
+        n = nu + (ny - 1) * nx
+        matrix = sp.csr_matrix((np.concatenate(vals), (np.concatenate(rows),
+                                                        np.concatenate(cols))), shape=(n, n))
+        return matrix, (2 * ms[0] / h**2, 2 * mn[-1] / h**2)
+
+    def solve(self, rhs_u: Array, rhs_v: Array, u_bottom: float, u_top: float,
+              guess: tuple[Array, Array]) -> tuple[Array, Array]:
+        """(u, v interior) from the right-hand sides; wall speeds enter through ghosts."""
+        b_u = rhs_u.copy()
+        b_u[0] += self._wall_weights[0] * u_bottom
+        b_u[-1] += self._wall_weights[1] * u_top
+        b = np.concatenate([b_u.ravel(), rhs_v.ravel()])
+        x0 = np.concatenate([guess[0].ravel(), guess[1].ravel()])
+        m = self._amg.aspreconditioner(cycle="V")
+        x, info = cg(self.matrix, b, x0=x0, rtol=self.tol, atol=0.0, M=m, maxiter=200)
+        if info != 0:
+            raise RuntimeError(f"viscous solve did not converge (cg info {info})")
+        nu = rhs_u.size
+        return x[:nu].reshape(rhs_u.shape), x[nu:].reshape(rhs_v.shape)
+
+
+@dataclass
+class FlowSolver:
+    """One time step of the scheme in the module docstring."""
+
+    grid: Grid
+    reynolds: float = 1e-3
+    wall_speed: float = 1.0  # shear rate of the walls' motion
+
+    def __post_init__(self) -> None:
+        self._pressure = PressureSolver(self.grid)
+
+    def rest(self) -> FlowState:
+        g = self.grid
+        return FlowState(np.zeros((g.ny, g.nx)), np.zeros((g.ny + 1, g.nx)),
+                         np.zeros((g.ny, g.nx)))
+
+    def step(self, state: FlowState, mu: Array, dt: float,
+             force: tuple[Array, Array] | None = None) -> FlowState:
+        g, re = self.grid, self.reynolds
+        h = g.h
+        viscous = ViscousSolver(g, mu, re / dt)
+        fu, fv = force if force is not None else (0.0, 0.0)
+        grad_px = (state.p - np.roll(state.p, 1, axis=1)) / h
+        grad_py = (state.p[1:] - state.p[:-1]) / h
+        adv_u, adv_v = self._advection(state)
+        rhs_u = (re / dt) * state.u - re * adv_u - grad_px + fu
+        fv_in = fv[1:-1] if isinstance(fv, np.ndarray) else fv
+        rhs_v = (re / dt) * state.v[1:-1] - re * adv_v - grad_py + fv_in
+        top = self.wall_speed * g.height / 2
+        u_star, v_in = viscous.solve(rhs_u, rhs_v, -top, top, (state.u, state.v[1:-1]))
+        v_star = np.zeros_like(state.v)
+        v_star[1:-1] = v_in
+        dp = self._pressure.solve((re / dt) * divergence(g, u_star, v_star))
+        u_new = u_star - (dt / re) * (dp - np.roll(dp, 1, axis=1)) / h
+        v_new = v_star.copy()
+        v_new[1:-1] -= (dt / re) * (dp[1:] - dp[:-1]) / h
+        return FlowState(u_new, v_new, state.p + dp)
+
+    def _advection(self, state: FlowState) -> tuple[Array, Array]:
+        """(u . grad) u at the u points and at the interior v points, centred differences."""
+        g = self.grid
+        h = g.h
+        u, v = state.u, state.v
+        top = self.wall_speed * g.height / 2
+        # v at u points: average of the four surrounding v values.
+        v_at_u = 0.25 * (v[:-1] + v[1:] + np.roll(v[:-1], 1, axis=1) + np.roll(v[1:], 1, axis=1))
+        ghost_u = np.vstack([2 * (-top) - u[:1], u, 2 * top - u[-1:]])
+        dudx = (np.roll(u, -1, axis=1) - np.roll(u, 1, axis=1)) / (2 * h)
+        dudy = (ghost_u[2:] - ghost_u[:-2]) / (2 * h)
+        adv_u = u * dudx + v_at_u * dudy
+        # u at interior v points: average of the four surrounding u values.
+        u_at_v = 0.25 * (u[:-1] + u[1:] + np.roll(u[:-1], -1, axis=1) + np.roll(u[1:], -1, axis=1))
+        vi = v[1:-1]
+        dvdx = (np.roll(vi, -1, axis=1) - np.roll(vi, 1, axis=1)) / (2 * h)
+        dvdy = (v[2:] - v[:-2]) / (2 * h)
+        adv_v = u_at_v * dvdx + vi * dvdy
+        return adv_u, adv_v

@@ -1,0 +1,156 @@
+"""Observed inclination-angle series: reading, unit conversion and sanity checks.
+
+An observation is the time series of a vesicle's inclination angle (radians, the angle of
+its long axis from the flow direction), optionally with its Taylor deformation D, in
+strain time tau = shear_rate * t. It comes from a CSV file (columns ``time``,
+``inclination_angle`` and optionally ``deformation``) or from a trajectory file of this
+package. Every check that fails raises :class:`DataError` with one line that names the
+problem, so that bad data never turns into a silent bad fit.
+"""
+
+from __future__ import annotations
+
+import csv
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import McvesicleError
+from ..geometry import unwrap_inclination
+
+Array = NDArray[np.float64]
+
+#: The shortest series that can be fitted: one period of a mode-2 material pattern
+#: (the membrane turns at -1/2 in strain time, a mode-M pattern repeats every 4 pi / M).
+MIN_SPAN = 2.0 * np.pi
+MIN_SAMPLES = 20
+
+
+class DataError(McvesicleError, ValueError):
+    """Observed data that cannot be fitted (CLI exit status 2)."""
+
+
+@dataclass(frozen=True)
+class Observation:
+    """tau (strain units, starting at 0), the unwrapped angle, and D if measured."""
+
+    tau: Array
+    angle: Array
+    deformation: Array | None = None
+    source: str = ""
+    time_offset: float = 0.0  # strain time of the first sample in the source's clock
+
+    @property
+    def span(self) -> float:
+        return float(self.tau[-1] - self.tau[0])
+
+
+def observation(
+    time: Array,
+    angle: Array,
+    deformation: Array | None = None,
+    *,
+    shear_rate: float | None = None,
+    time_unit: Literal["seconds", "strain"] = "strain",
+    source: str = "data",
+) -> Observation:
+    """Check and convert a series; time in seconds needs ``shear_rate`` (1/s)."""
+    time = np.asarray(time, dtype=float)
+    angle = np.asarray(angle, dtype=float)
+    if time_unit == "seconds":
+        if shear_rate is None or not np.isfinite(shear_rate) or shear_rate <= 0:
+            raise DataError(f"{source}: time in seconds needs --shear-rate > 0 (1/s)")
+        time = time * shear_rate
+    for name, values in (("time", time), ("inclination_angle", angle),
+                         ("deformation", deformation)):
+        if values is None:
+            continue
+        bad = np.flatnonzero(~np.isfinite(np.asarray(values, dtype=float)))
+        if bad.size:
+            raise DataError(f"{source}: column '{name}' has {bad.size} missing or non-finite "
+                            f"values (first at row {bad[0] + 1})")
+    if time.size < MIN_SAMPLES:
+        raise DataError(f"{source}: {time.size} samples; at least {MIN_SAMPLES} are needed")
+    steps = np.diff(time)
+    if np.any(steps <= 0):
+        row = int(np.flatnonzero(steps <= 0)[0]) + 2
+        raise DataError(f"{source}: time must increase strictly (row {row} does not)")
+    span = float(time[-1] - time[0])
+    if span < MIN_SPAN:
+        raise DataError(f"{source}: the series covers {span:.3g} strain units; at least "
+                        f"2 pi = {MIN_SPAN:.3g} (one period of the material) is needed"
+                        + ("" if time_unit == "seconds" else
+                           " (is the time in seconds? then give --shear-rate)"))
+    _check_radians(angle, source)
+    unwrapped = unwrap_inclination(angle)
+    d = None
+    if deformation is not None:
+        d = np.asarray(deformation, dtype=float)
+        if np.any(d < 0) or np.any(d >= 1):
+            raise DataError(f"{source}: deformation must lie in [0, 1) (Taylor's D)")
+    return Observation(time - time[0], unwrapped, d, source, float(time[0]))
+
+
+def _check_radians(angle: Array, source: str) -> None:
+    """Refuse an angle series that looks like degrees.
+
+    In radians a sampled motion changes little between samples, and only tumbling (a
+    steady drift of -pi per turn) takes the angle over a range wider than pi. Degrees read
+    as radians either jump by many radians between samples or swing over a range of tens of
+    "radians" with no drift.
+    """
+    wrapped = (np.diff(angle) + np.pi / 2) % np.pi - np.pi / 2
+    raw = np.diff(angle)
+    jumpy = np.median(np.abs(wrapped)) > 0.3
+    span = float(np.max(angle) - np.min(angle))
+    drift = abs(float(angle[-1] - angle[0]))
+    swinging_wide = span > np.pi + 0.5 and drift < 0.5 * span and np.median(np.abs(raw)) < 1.0
+    if jumpy or swinging_wide:
+        raise DataError(f"{source}: inclination_angle looks like degrees (range {span:.3g}, "
+                        f"median step {np.median(np.abs(raw)):.3g}); give it in radians")
+
+
+def read_observation(path: Path, shear_rate: float | None = None,
+                     time_unit: Literal["seconds", "strain"] = "strain") -> Observation:
+    """A CSV file (see the module docstring) or a trajectory (.nc, strain time)."""
+    if not path.is_file():
+        raise DataError(f"data file not found: {path}")
+    if path.suffix == ".nc":
+        from ..io import TrajectoryError, read_trajectory
+
+        try:
+            ds = read_trajectory(path)
+        except TrajectoryError as err:
+            raise DataError(str(err)) from None
+        return observation(ds["time"].values, ds["inclination_angle"].values,
+                           ds["deformation"].values, source=str(path))
+    columns = _read_columns(path)
+    return observation(columns["time"], columns["inclination_angle"],
+                       columns.get("deformation"), shear_rate=shear_rate,
+                       time_unit=time_unit, source=str(path))
+
+
+def _read_columns(path: Path) -> dict[str, Array]:
+    with open(path, newline="") as fh:
+        reader = csv.DictReader(fh)
+        fields = [f.strip() for f in reader.fieldnames or []]
+        missing = [c for c in ("time", "inclination_angle") if c not in fields]
+        if missing:
+            raise DataError(f"{path}: missing column(s) {', '.join(missing)} (found: "
+                            f"{', '.join(fields) or 'none'}); need time, inclination_angle "
+                            "and optionally deformation")
+        columns: dict[str, list[float]] = {f: [] for f in fields}
+        for row_number, row in enumerate(reader, start=2):
+            for key, value in row.items():
+                if key is None:
+                    raise DataError(f"{path}: row {row_number} has more fields than the header")
+                text = value.strip() if isinstance(value, str) else ""
+                try:
+                    columns[key.strip()].append(float(text) if text else np.nan)
+                except ValueError:
+                    raise DataError(f"{path}: row {row_number}, column '{key.strip()}': "
+                                    f"'{text}' is not a number") from None
+    return {k: np.array(v) for k, v in columns.items()}

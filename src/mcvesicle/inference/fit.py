@@ -1,0 +1,496 @@
+"""Infer the membrane's material variation from an inclination-angle series.
+
+The unknowns are the paper's k = kappa_bar/C, the mode M of the variation, its phase, the
+reduced area (equivalently eps, with Q = 3) and the viscosity ratio lambda, plus the initial
+inclination as a nuisance parameter. The misfit is the angle difference taken modulo pi
+(the long axis has no direction), in radians:
+
+    r_i = ((phi_model(tau_i) - phi_i + pi/2) mod pi) - pi/2,    minimise sum r_i^2.
+
+Stages (``model = "auto"``):
+
+1. **Theory, M = 2.** The leading-order angle equation (:func:`.models.theory_angles`)
+   depends on mu = 2 (1 + lambda) delta and k only: from the angle alone, lambda and
+   delta cannot be told apart. A measured deformation fixes delta (and so the reduced area);
+   a given lambda fixes the other. A grid of starts, then Levenberg-Marquardt-type least
+   squares (scipy, trust region) from the best few.
+2. **Full simulations** where the theory cannot explain the data: if its residual exceeds
+   the noise of the data (estimated from second differences) by more than 10 %, candidate
+   modes are fitted with the boundary-integral engine (:func:`.models.bim_series`): M = 2
+   from the theory's solution, then the modes whose passage frequency M/(4 pi) carries the
+   most power in the series, from a grid of starts, until one explains the data to within
+   1.5 times the noise. The finite-difference Jacobian is one batched ensemble run. The M
+   with the smallest residual is reported, with the residuals of those tried.
+
+Standard errors come from the local curvature of the misfit, cov = s^2 (J^T J)^-1 with
+s^2 the residual variance; derived quantities by linear propagation. They describe the
+noise of this series under the model, not the model's own error (the leading-order theory
+at eps = 0.1, for instance, is biased by O(eps); see docs/inference.md).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+
+from ..errors import McvesicleError
+from ..parameters import deformation_amplitude, eps_from_reduced_area
+from ..regimes import classify
+from .data import DataError, Observation
+from .models import (
+    BimResolution,
+    PaperParameters,
+    bim_series,
+    reduced_area_from_deformation,
+    theory_angles,
+)
+
+Array = NDArray[np.float64]
+BatchModel = Callable[[Array], Array]  # (B, p) parameter sets -> (B, n) angles
+
+#: Boltzmann's constant (J/K).
+K_BOLTZMANN = 1.380649e-23
+
+
+@dataclass(frozen=True)
+class Options:
+    """What the user knows and how hard to try.
+
+    ``viscosity_ratio``: lambda if known. ``model``: ``auto`` (theory, then full
+    simulations if needed), ``theory`` or ``bim``. ``c``: the paper's C = Ca/eps used by the
+    full simulations (the theory depends on kappa_bar/C only). ``modes``: the candidate
+    modes of the full simulations. ``h0``: the mean spontaneous curvature (for the
+    spontaneous-curvature twin of the result).
+    """
+
+    viscosity_ratio: float | None = None
+    model: Literal["auto", "theory", "bim"] = "auto"
+    c: float = 1.0
+    modes: tuple[int, ...] = (1, 2, 3, 4, 5, 6)
+    resolution: BimResolution = field(default_factory=BimResolution)
+    h0: float = 0.0
+
+    def __post_init__(self) -> None:
+        if self.viscosity_ratio is not None and not self.viscosity_ratio > 0:
+            raise DataError("--viscosity-ratio must be > 0")
+        if not self.c > 0:
+            raise DataError("--C must be > 0")
+        if not self.modes or min(self.modes) < 1:
+            raise DataError("candidate modes must be integers >= 1")
+
+
+@dataclass(frozen=True)
+class Estimate:
+    value: float
+    stderr: float | None  # None: not determined by these data (assumed or fixed)
+
+    def as_dict(self) -> dict[str, float | None]:
+        return {"value": self.value, "stderr": self.stderr}
+
+
+@dataclass
+class Fit:
+    """The result: estimates, the regime, and what is needed to plot the fit."""
+
+    kappa_bar_over_c: Estimate
+    mode: Estimate
+    reduced_area: Estimate
+    viscosity_ratio: Estimate
+    phase: Estimate
+    inclination: Estimate
+    regime: str
+    model: str
+    rms: float
+    noise: float
+    tau: Array
+    data: Array
+    fitted: Array
+    candidates: dict[int, float] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
+    h0: float = 0.0  # mean spontaneous curvature, for the spontaneous-curvature twin
+
+    @property
+    def eps(self) -> Estimate:
+        ra = self.reduced_area
+        eps = eps_from_reduced_area(ra.value)
+        # d eps / d R_A = -eps / (2 (1 - R_A))
+        err = None if ra.stderr is None else eps * ra.stderr / (2 * (1 - ra.value))
+        return Estimate(eps, err)
+
+    def to_json(self, radius: float | None = None, viscosity: float | None = None,
+                shear_rate: float | None = None, temperature: float = 296.0) -> dict[str, object]:
+        """FIT.json: one {"value", "stderr"} object per quantity, the regime, and notes.
+
+        Given the vesicle radius a = L/(2 pi) (m), the outer viscosity (Pa s) and the shear
+        rate (1/s), the amplitude of the bending-rigidity variation, eps kappa_bar <B> =
+        (kappa_bar/C) mu a^3 shear_rate (from Ca = mu a^3 shear_rate / <B> = eps C), in J and
+        in units of k_B T at ``temperature``.
+        """
+        out: dict[str, object] = {
+            "kappa_bar_over_C": self.kappa_bar_over_c.as_dict(),
+            "zeta_bar_over_C": Estimate(
+                -(1 - self.h0) * self.kappa_bar_over_c.value,
+                None if self.kappa_bar_over_c.stderr is None
+                else abs(1 - self.h0) * self.kappa_bar_over_c.stderr).as_dict(),
+            "M": self.mode.as_dict(),
+            "eps": self.eps.as_dict(),
+            "reduced_area": self.reduced_area.as_dict(),
+            "viscosity_ratio": self.viscosity_ratio.as_dict(),
+            "phase": self.phase.as_dict(),
+            "initial_inclination": self.inclination.as_dict(),
+            "regime": self.regime,
+            "model": self.model,
+            "rms_residual": self.rms,
+            "noise": self.noise,
+            "residual_by_mode": {str(m): r for m, r in sorted(self.candidates.items())},
+            "notes": self.notes,
+        }
+        if radius is not None and viscosity is not None and shear_rate is not None:
+            scale = viscosity * radius**3 * shear_rate
+            k = self.kappa_bar_over_c
+            joule = Estimate(k.value * scale, None if k.stderr is None else k.stderr * scale)
+            kt = K_BOLTZMANN * temperature
+            out["bending_contrast_J"] = joule.as_dict()
+            out["bending_contrast_kT"] = Estimate(
+                joule.value / kt, None if joule.stderr is None else joule.stderr / kt).as_dict()
+        return out
+
+
+def wrap(r: Array) -> Array:
+    """Angle differences modulo pi, in [-pi/2, pi/2)."""
+    return (r + np.pi / 2) % np.pi - np.pi / 2
+
+
+def noise_level(obs: Observation) -> float:
+    """The angle noise of the observation (:func:`_noise`)."""
+    return _noise(obs.angle)
+
+
+def _noise(series: Array) -> float:
+    """White-noise level from second differences (robust: 1.4826 x median absolute value).
+
+    For white noise sigma, f_(i+1) - 2 f_i + f_(i-1) has standard deviation sqrt(6) sigma;
+    on a densely sampled smooth motion the signal adds little.
+    """
+    d2 = series[2:] - 2 * series[1:-1] + series[:-2]
+    return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
+
+
+def dominant_modes(obs: Observation, count: int = 2) -> list[int]:
+    """Modes whose passage frequency M/(4 pi) carries the most power in the detrended angle."""
+    grid = np.linspace(0.0, obs.tau[-1], 1024)
+    phi = np.interp(grid, obs.tau, obs.angle)
+    phi -= np.polyval(np.polyfit(grid, phi, 1), grid)
+    power = np.abs(np.fft.rfft(phi * np.hanning(grid.size))) ** 2
+    freq = np.fft.rfftfreq(grid.size, d=grid[1] - grid[0])
+    modes: dict[int, float] = {}
+    for f, p in zip(freq[1:], power[1:], strict=True):
+        m = round(4 * np.pi * f)
+        if 1 <= m <= 8:
+            modes[m] = max(modes.get(m, 0.0), float(p))
+    return sorted(modes, key=lambda m: -modes[m])[:count]
+
+
+@dataclass(frozen=True)
+class _Solution:
+    x: Array
+    cov: Array | None
+    rms: float  # of the residual vector
+    residual: Array
+
+
+def _least_squares(residuals: BatchModel, x0: Array, lower: Array, upper: Array,
+                   steps: Array, max_evals: int) -> _Solution:
+    """Least squares with the Jacobian by forward differences, evaluated as one batch.
+
+    ``residuals`` maps parameter sets (B, p) to residual vectors (B, m); a non-finite row
+    (a failed simulation) counts as the worst misfit.
+    """
+    p = x0.size
+    span = np.where(np.isfinite(upper - lower), upper - lower, 1.0)
+    x0 = np.clip(x0, lower + 1e-6 * span, upper - 1e-6 * span)
+    cache: dict[bytes, tuple[Array, Array]] = {}
+
+    def evaluate(x: Array) -> tuple[Array, Array]:
+        key = x.tobytes()
+        if key not in cache:
+            h = steps * np.where(x + steps > upper, -1.0, 1.0)
+            res = residuals(np.vstack([x, x + np.diag(h)]))
+            if not np.all(np.isfinite(res[0])):
+                return np.full(res.shape[1], 1e3), np.zeros((res.shape[1], p))
+            jac = (res[1:] - res[0]).T / h
+            cache.clear()
+            cache[key] = (res[0], np.nan_to_num(jac))
+        return cache[key]
+
+    result = least_squares(lambda x: evaluate(x)[0], x0, jac=lambda x: evaluate(x)[1],
+                           bounds=(lower, upper), x_scale=steps * 10, max_nfev=max_evals)
+    res, jac = evaluate(result.x)
+    s2 = float(res @ res) / max(res.size - p, 1)
+    cov: Array | None
+    try:
+        cov = np.asarray(s2 * np.linalg.inv(jac.T @ jac), dtype=np.float64)
+    except np.linalg.LinAlgError:
+        cov = None
+    return _Solution(result.x, cov, float(np.sqrt(np.mean(res**2))), res)
+
+
+def _stderr(cov: Array | None, i: int) -> float | None:
+    if cov is None or not np.isfinite(cov[i, i]) or cov[i, i] < 0:
+        return None
+    return float(np.sqrt(cov[i, i]))
+
+
+@dataclass(frozen=True)
+class _Theory:
+    k: Estimate
+    psi: Estimate
+    phi0: Estimate
+    reduced_area: Estimate
+    viscosity_ratio: Estimate
+    rms: float
+    fitted: Array
+    notes: tuple[str, ...]
+
+
+def fit_theory(obs: Observation, viscosity_ratio: float | None) -> _Theory:
+    """Stage 1: the M = 2 angle equation; see the module docstring for what is identified."""
+    tau, data = obs.tau, obs.angle
+    notes: list[str] = []
+    delta_obs = delta_err = None
+    if obs.deformation is not None:
+        delta_obs = deformation_amplitude(
+            reduced_area_from_deformation(float(np.mean(obs.deformation))))
+        # d delta / d D = 1 + O(D) (delta = D at leading order).
+        delta_err = float(np.std(obs.deformation) / np.sqrt(obs.deformation.size)) or 1e-12
+    mu_fixed = None
+    if delta_obs is not None and viscosity_ratio is not None:
+        mu_fixed = 2 * (1 + viscosity_ratio) * delta_obs
+
+    def model(x: Array) -> Array:
+        mu = np.full(x.shape[0], mu_fixed) if mu_fixed is not None else np.exp(x[:, 3])
+        return theory_angles(tau, mu, x[:, 0], x[:, 1], x[:, 2])
+
+    def residuals(x: Array) -> Array:
+        return wrap(model(x) - data)
+
+    # Starts: k on a grid, the phase around the circle, mu over two decades.
+    ks = [0.2, 0.5, 0.8, 1.0, 1.2, 1.6, 2.5, 4.0]
+    psis = np.linspace(0, 2 * np.pi, 8, endpoint=False)
+    mus = [None] if mu_fixed is not None else np.log([0.05, 0.15, 0.5, 1.5])
+    starts = np.array([[k, psi, data[0]] + ([] if mu is None else [mu])
+                       for k in ks for psi in psis for mu in mus])
+    misfit = np.sqrt(np.mean(wrap(model(starts) - data) ** 2, axis=1))
+    p = starts.shape[1]
+    lower = np.array([0.0, -np.inf, -np.inf, np.log(0.005)][:p])
+    upper = np.array([30.0, np.inf, np.inf, np.log(20.0)][:p])
+    steps = np.array([1e-5, 1e-5, 1e-5, 1e-5][:p])
+    best: _Solution | None = None
+    for i in np.argsort(misfit)[:4]:
+        sol = _least_squares(residuals, starts[i], lower, upper, steps, 200)
+        if best is None or sol.rms < best.rms:
+            best = sol
+    assert best is not None
+    x, cov = best.x, best.cov
+    k = Estimate(float(x[0]), _stderr(cov, 0))
+    psi = Estimate(float(x[1] % (2 * np.pi)), _stderr(cov, 1))
+    phi0 = Estimate(float(x[2]), _stderr(cov, 2))
+    ra: Estimate
+    if mu_fixed is not None:
+        assert delta_obs is not None and viscosity_ratio is not None
+        lam = Estimate(viscosity_ratio, None)
+        ra = _reduced_area_of_delta(delta_obs, delta_err)
+    else:
+        mu = float(np.exp(x[3]))
+        log_mu_err = _stderr(cov, 3)
+        mu_err = None if log_mu_err is None else mu * log_mu_err
+        if delta_obs is not None:  # lambda = mu / (2 delta) - 1
+            value = mu / (2 * delta_obs) - 1
+            err = None if mu_err is None else math.hypot(
+                mu_err / (2 * delta_obs), mu * (delta_err or 0.0) / (2 * delta_obs**2))
+            lam = Estimate(value, err)
+            ra = _reduced_area_of_delta(delta_obs, delta_err)
+        else:
+            if viscosity_ratio is None:
+                viscosity_ratio = 1.0
+                notes.append("the angle alone fixes only mu = 2 (1 + lambda) delta: the "
+                             "viscosity ratio is assumed to be 1; give --viscosity-ratio or a "
+                             "deformation column")
+            lam = Estimate(viscosity_ratio, None)
+            delta = mu / (2 * (1 + viscosity_ratio))
+            err = None if mu_err is None else mu_err / (2 * (1 + viscosity_ratio))
+            ra = _reduced_area_of_delta(delta, err)
+    return _Theory(k, psi, phi0, ra, lam, best.rms, data + best.residual, tuple(notes))
+
+
+def _reduced_area_of_delta(delta: float, err: float | None) -> Estimate:
+    """R_A = 1 - 3 delta^2 / 2 (label ``eqn:rstwoeqRA``), dR_A = 3 delta d delta."""
+    ra = 1 - 1.5 * delta**2
+    if not 0 < ra < 1:
+        raise DataError(f"the fitted deformation amplitude {delta:.3g} gives no valid "
+                        "reduced area")
+    return Estimate(ra, None if err is None else 3 * delta * err)
+
+
+@dataclass(frozen=True)
+class _Bim:
+    mode: int
+    k: Estimate
+    phase: Estimate
+    phi0: Estimate
+    viscosity_ratio: Estimate
+    reduced_area: Estimate
+    rms: float  # of the angle residual (rad)
+    fitted: Array
+
+
+def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: float | None,
+            lam_guess: float, start: tuple[float, float, float] | None, options: Options
+            ) -> _Bim:
+    """Stage 2 for one mode: k, phase and the initial angle by simulation, with lambda if
+    unknown and, when D is measured, the reduced area, fitting angle and D together.
+
+    Parameters: x = (k, phase, phi0[, log lambda][, log(1 - R_A)]). Residuals: the angle
+    residual over its noise and, with D, (D_model - D) over the noise of D.
+    """
+    tau, data = obs.tau, obs.angle
+    fit_lambda = viscosity_ratio is None
+    fit_area = obs.deformation is not None
+    sigma_angle = max(noise_level(obs), 1e-4)
+    sigma_d = (max(_noise(obs.deformation), 1e-5) if obs.deformation is not None else 1.0)
+
+    def unpack(row: Array) -> PaperParameters:
+        i = 3
+        lam = float(np.exp(row[i])) if viscosity_ratio is None else viscosity_ratio
+        i += fit_lambda
+        ra = 1.0 - float(np.exp(row[i])) if fit_area else reduced_area
+        return PaperParameters(kappa_bar_over_c=float(row[0]), reduced_area=ra,
+                               viscosity_ratio=lam, phase=float(row[1]),
+                               inclination=float(row[2]), mode=mode, c=options.c)
+
+    def simulate(x: Array) -> tuple[Array, Array]:
+        vesicles: list[PaperParameters | None] = []
+        for row in x:
+            vesicle = unpack(row)
+            try:
+                vesicle.config(1.0, options.resolution, 1)
+            except McvesicleError:  # e.g. a negative bending stiffness: the worst misfit
+                vesicles.append(None)
+            else:
+                vesicles.append(vesicle)
+        valid = [v for v in vesicles if v is not None]
+        phi = np.full((len(vesicles), tau.size), np.nan)
+        d = phi.copy()
+        if valid:
+            p_ok, d_ok = bim_series(tau, valid, options.resolution)
+            rows = [i for i, v in enumerate(vesicles) if v is not None]
+            phi[rows], d[rows] = p_ok, d_ok
+        return phi, d
+
+    def residuals(x: Array) -> Array:
+        phi, d = simulate(x)
+        res = wrap(phi - data) / sigma_angle
+        if obs.deformation is not None:
+            res = np.hstack([res, (d - obs.deformation) / sigma_d])
+        return res
+
+    lam0 = float(np.clip(lam_guess, 0.05, 20.0))
+    extra = ([math.log(lam0)] if fit_lambda else []) + (
+        [math.log(1.0 - reduced_area)] if fit_area else [])
+    k_top = 0.9 / (eps_from_reduced_area(reduced_area) * options.c)
+    if start is not None:
+        starts = np.array([[min(start[0], k_top), start[1], start[2], *extra]])
+    else:
+        grid = [[k, ph, data[0], *extra] for k in (0.5, 1.5, 4.0, 12.0, 40.0) if k < k_top
+                for ph in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
+        starts = np.array(grid)
+        misfit = np.sqrt(np.nanmean(wrap(simulate(starts)[0] - data) ** 2, axis=1))
+        starts = starts[np.argsort(np.nan_to_num(misfit, nan=np.inf))[:1]]
+    p = starts.shape[1]
+    # B/<B> = 1 + eps kappa_bar cos(...) must stay positive: k < 1/(eps C).
+    k_max = min(60.0, 0.95 / (eps_from_reduced_area(reduced_area) * options.c))
+    lower = [0.0, -np.inf, -np.inf] + ([math.log(0.01)] if fit_lambda else []) + (
+        [math.log(1e-5)] if fit_area else [])
+    upper = [k_max, np.inf, np.inf] + ([math.log(100.0)] if fit_lambda else []) + (
+        [math.log(0.4)] if fit_area else [])
+    sol = _least_squares(residuals, starts[0], np.array(lower), np.array(upper),
+                         np.full(p, 1e-4), 30)
+    x, cov = sol.x, sol.cov
+    best = unpack(x)
+    i = 3
+    lam = Estimate(best.viscosity_ratio, None)
+    if fit_lambda:
+        err = _stderr(cov, i)
+        lam = Estimate(best.viscosity_ratio, None if err is None else best.viscosity_ratio * err)
+        i += 1
+    ra = Estimate(best.reduced_area, None)
+    if fit_area:
+        err = _stderr(cov, i)
+        ra = Estimate(best.reduced_area, None if err is None else (1 - best.reduced_area) * err)
+    angle_res = sol.residual[: tau.size] * sigma_angle
+    return _Bim(mode, Estimate(float(x[0]), _stderr(cov, 0)),
+                Estimate(float(x[1] % (2 * np.pi)), _stderr(cov, 1)),
+                Estimate(float(x[2]), _stderr(cov, 2)), lam, ra,
+                float(np.sqrt(np.mean(angle_res**2))), data + angle_res)
+
+
+def infer(obs: Observation, options: Options = Options(),
+          progress: Callable[[str], None] | None = None) -> Fit:
+    """Fit the data (stages in the module docstring) and classify the fitted motion."""
+    say = progress or (lambda message: None)
+    noise = noise_level(obs)
+    say("theory fit (M = 2)")
+    theory = fit_theory(obs, options.viscosity_ratio)
+    notes = list(theory.notes)
+    explained = theory.rms <= 1.1 * max(noise, 1e-6)
+    fit = Fit(theory.k, Estimate(2, 0.0), theory.reduced_area, theory.viscosity_ratio,
+              theory.psi, theory.phi0, "", "theory", theory.rms, noise, obs.tau, obs.angle,
+              theory.fitted, {2: theory.rms}, notes)
+    if options.model == "theory" or (options.model == "auto" and explained):
+        if not explained:
+            notes.append(f"the theory leaves a residual of {theory.rms:.3g} rad against a noise "
+                         f"of {noise:.3g} rad: consider --model bim")
+    else:
+        if obs.deformation is not None:
+            ra = reduced_area_from_deformation(float(np.mean(obs.deformation)))
+        else:
+            ra = theory.reduced_area.value
+        # Modes in order of plausibility: 2 (from the theory's solution), the dominant
+        # passage frequency, then the other candidates; stop once one explains the data
+        # to within half as much again as the noise.
+        order = [m for m in dict.fromkeys([2, *dominant_modes(obs, count=8),
+                                           *options.modes]) if m in options.modes]
+        results: list[_Bim] = []
+        for m in order:
+            say(f"boundary-integral fit, M = {m}")
+            start = (theory.k.value, theory.psi.value, theory.phi0.value) if m == 2 else None
+            results.append(fit_bim(obs, m, ra, options.viscosity_ratio,
+                                   theory.viscosity_ratio.value, start, options))
+            if min(r.rms for r in results) <= 1.5 * max(noise, 1e-6):
+                break
+        best = min(results, key=lambda r: r.rms)
+        ra_est = (best.reduced_area if obs.deformation is not None
+                  else Estimate(ra, theory.reduced_area.stderr))
+        fit = Fit(best.k, Estimate(best.mode, 0.0), ra_est, best.viscosity_ratio, best.phase,
+                  best.phi0, "", "bim", best.rms, noise, obs.tau, obs.angle, best.fitted,
+                  {r.mode: r.rms for r in results}, notes)
+        if fit.mode.value % 2 == 1:
+            notes.append("for odd M the phase is determined modulo pi only")
+    fit.h0 = options.h0
+    notes.append("kappa_bar_over_C is a bending-stiffness variation; the spontaneous-curvature "
+                 "variation zeta_bar = -(1 - H0) kappa_bar (zeta_bar_over_C) gives the same "
+                 "angle series at leading order (paper section 2.5): these data cannot tell "
+                 "the two apart")
+    fit.regime = classify(obs.tau, _continuous(fit, obs)).regime
+    return fit
+
+
+def _continuous(fit: Fit, obs: Observation) -> Array:
+    """The fitted angle, unwrapped (the residuals are modulo pi)."""
+    return np.unwrap(2 * fit.fitted) / 2

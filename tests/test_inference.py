@@ -1,0 +1,161 @@
+"""Inferring the material variation from an angle series: models, data checks, recovery."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from mcvesicle.cli import app
+from mcvesicle.engines.bim.run import run_bim
+from mcvesicle.engines.theory import AngleEquation
+from mcvesicle.geometry import Curve, shape_with_reduced_area
+from mcvesicle.inference.data import DataError, observation
+from mcvesicle.inference.fit import K_BOLTZMANN, Options, infer, noise_level
+from mcvesicle.inference.models import (
+    BimResolution,
+    PaperParameters,
+    reduced_area_from_deformation,
+    theory_angles,
+)
+from mcvesicle.parameters import reduced_area_from_eps
+
+NOISE = np.radians(1.0)
+
+
+def synthetic_bim(eps, mode, k, seed, t_end=4 * np.pi):
+    """A BIM trajectory at a finer resolution than the fitting model (N 64, dt 0.005),
+    sampled every 0.05 strain, with 1 degree of angle noise."""
+    truth = PaperParameters(k, reduced_area_from_eps(eps), 1.0, 0.5, np.pi / 4, mode)
+    ds = run_bim(truth.config(t_end, BimResolution(64, 0.005), 10))
+    rng = np.random.default_rng(seed)
+    angle = ds["inclination_angle"].values + rng.normal(0.0, NOISE, ds.sizes["time"])
+    return truth, ds["time"].values, angle, ds["deformation"].values
+
+
+def test_batched_angle_model_matches_the_adaptive_solver():
+    tau = np.sort(np.random.default_rng(0).uniform(0, 4 * np.pi, 300))
+    tau[0] = 0.0
+    cases = ((0.12, 0.8, 0.3), (0.12, 1.2, 1.0), (1.2, 1.5, 2.0), (0.05, 0.5, 4.0))
+    batch = theory_angles(tau, *(np.array(v) for v in zip(*cases, strict=True)),
+                          np.full(len(cases), 0.6))
+    for row, (mu, k, psi) in zip(batch, cases, strict=True):
+        reference = AngleEquation(mu, k, psi).solve(tau, 0.6)
+        assert np.max(np.abs(row - reference)) < 1e-4  # RK4 + Hermite, O(h^4)
+
+
+@pytest.mark.parametrize("deformation", [0.01, 0.1, 0.3])
+def test_reduced_area_from_deformation_inverts_the_shape_family(deformation):
+    ra = reduced_area_from_deformation(deformation)
+    x, y, _ = shape_with_reduced_area(ra, {2: (1.0, 0.0)}, 256)
+    assert abs(float(Curve.from_points(x, y).deformation()) - deformation) < 1e-10
+    delta = np.sqrt(2 * (1 - ra) / 3)
+    assert abs(delta - deformation) < 2 * deformation**2  # D = delta + O(delta^2)
+
+
+def _series(n=400):
+    tau = np.linspace(0, 4 * np.pi, n)
+    return tau, 0.7 + 0.1 * np.sin(tau)
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    (lambda t, a: (t[::-1], a), "time must increase"),
+    (lambda t, a: (t, np.where(np.arange(a.size) == 7, np.nan, a)), "row 8"),
+    (lambda t, a: (t[:50] / 10, a[:50]), "at least 2 pi"),
+    (lambda t, a: (t[:10], a[:10]), "at least 20"),
+    (lambda t, a: (t, np.degrees(a)), "degrees"),
+    (lambda t, a: (t, 40 + 5 * np.sin(t)), "degrees"),
+])
+def test_bad_data_is_refused_with_a_reason(change, message):
+    tau, angle = change(*_series())
+    with pytest.raises(DataError, match=message):
+        observation(tau, angle)
+
+
+def test_noise_level_is_estimated_from_the_data():
+    tau, angle = _series(2000)
+    rng = np.random.default_rng(3)
+    obs = observation(tau, angle + rng.normal(0, NOISE, tau.size))
+    assert abs(noise_level(obs) / NOISE - 1) < 0.1
+
+
+@pytest.mark.parametrize(("k", "psi", "regime"), [(0.8, 0.3, "swinging"), (1.3, 2.0, "tumbling")])
+def test_theory_parameters_are_recovered_from_theory_data(k, psi, regime):
+    """The inverse of the forward model: noise-limited recovery, lambda from mu and D."""
+    tau = np.linspace(0, 4 * np.pi, 400)
+    rng = np.random.default_rng(4)
+    delta, lam = 0.03, 2.0
+    angle = theory_angles(tau, [2 * (1 + lam) * delta], [k], [psi], [0.7])[0]
+    angle = angle + rng.normal(0, NOISE, tau.size)
+    deformation = delta + rng.normal(0, 1e-4, tau.size)
+    fit = infer(observation(tau, angle, deformation), Options(model="theory"))
+    assert fit.regime == regime and fit.model == "theory"
+    assert abs(fit.kappa_bar_over_c.value / k - 1) < 0.02
+    assert abs(fit.kappa_bar_over_c.value - k) < 4 * fit.kappa_bar_over_c.stderr
+    assert abs((fit.phase.value - psi + np.pi) % (2 * np.pi) - np.pi) < 0.05
+    assert abs(fit.viscosity_ratio.value - lam) < 4 * fit.viscosity_ratio.stderr
+
+
+def test_mode_4_is_found_by_simulation():
+    """The leading-order theory has no dynamics for M = 4: the BIM stage finds the mode."""
+    _, tau, angle, deformation = synthetic_bim(0.01, 4, 3.0, seed=5)
+    fit = infer(observation(tau, angle, deformation))
+    assert fit.model == "bim" and fit.mode.value == 4
+    assert abs(fit.kappa_bar_over_c.value / 3.0 - 1) < 0.1
+    assert fit.candidates[2] > 2 * fit.candidates[4]  # M = 2 explains the data far worse
+    assert fit.regime == "swinging"
+
+
+def test_cli_infers_from_a_csv_in_physical_units(tmp_path: Path):
+    """End to end: seconds and a shear rate in, kappa_bar/C, M and the contrast in J out."""
+    _, tau, angle, deformation = synthetic_bim(0.01, 2, 1.2, seed=6)
+    shear_rate, radius, viscosity = 2.0, 1e-5, 1e-3
+    csv = tmp_path / "vesicle.csv"
+    rows = "\n".join(f"{t / shear_rate:.6f},{a:.6f},{d:.6f}"
+                     for t, a, d in zip(tau, angle, deformation, strict=True))
+    csv.write_text("time,inclination_angle,deformation\n" + rows + "\n")
+    out = tmp_path / "fit" / "FIT.json"
+    result = CliRunner().invoke(app, [
+        "infer", str(csv), "--out", str(out), "--shear-rate", str(shear_rate),
+        "--radius", str(radius), "--viscosity", str(viscosity), "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    fit = json.loads(out.read_text())
+    assert out.with_suffix(".png").stat().st_size > 10_000
+    for key in ("kappa_bar_over_C", "M", "eps", "reduced_area", "viscosity_ratio", "phase"):
+        assert set(fit[key]) == {"value", "stderr"}
+    assert fit["M"]["value"] == 2 and fit["regime"] == "tumbling"
+    k = fit["kappa_bar_over_C"]["value"]
+    assert abs(k / 1.2 - 1) < 0.1
+    assert abs(fit["eps"]["value"] / 0.01 - 1) < 0.1
+    contrast = k * viscosity * radius**3 * shear_rate
+    assert fit["bending_contrast_J"]["value"] == pytest.approx(contrast, rel=1e-12)
+    assert fit["bending_contrast_kT"]["value"] == pytest.approx(
+        contrast / (K_BOLTZMANN * 296.0), rel=1e-12)
+
+
+@pytest.mark.parametrize(("args", "message"), [
+    (["--out", "fit.txt"], "--out"),
+    (["--out", "fit.json", "--radius", "1e-5"], "together"),
+    (["--out", "fit.json", "--model", "magic"], "--model"),
+    (["--out", "fit.json", "--time-unit", "seconds"], "--shear-rate"),
+])
+def test_cli_refuses_bad_options_and_writes_nothing(tmp_path: Path, args, message):
+    tau, angle = _series()
+    csv = tmp_path / "d.csv"
+    csv.write_text("time,inclination_angle\n" + "\n".join(
+        f"{t},{a}" for t, a in zip(tau, angle, strict=True)) + "\n")
+    args = [a if a not in ("fit.txt", "fit.json") else str(tmp_path / a) for a in args]
+    result = CliRunner().invoke(app, ["infer", str(csv), *args])
+    assert result.exit_code == 2
+    assert message in result.stderr
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.csv"]
+
+
+def test_cli_refuses_a_csv_without_the_angle_column(tmp_path: Path):
+    csv = tmp_path / "d.csv"
+    csv.write_text("time,angle\n0,1\n")
+    result = CliRunner().invoke(app, ["infer", str(csv), "--out", str(tmp_path / "f.json")])
+    assert result.exit_code == 2 and "inclination_angle" in result.stderr

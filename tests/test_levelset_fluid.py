@@ -1,0 +1,108 @@
+"""The MAC-grid flow solver of the (future) level-set engine, verified on its own."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import sympy as s
+
+from mcvesicle.engines.levelset.fluid import (
+    FlowSolver,
+    Grid,
+    PressureSolver,
+    ViscousSolver,
+    divergence,
+)
+
+
+def _laplacian(grid: Grid, p):
+    """The 5-point Laplacian at cell centres, periodic in x, Neumann (mirror) at the walls."""
+    h = grid.h
+    ghost = np.vstack([p[:1], p, p[-1:]])
+    return ((np.roll(p, -1, 1) - 2 * p + np.roll(p, 1, 1)) / h**2
+            + (ghost[2:] - 2 * p + ghost[:-2]) / h**2)
+
+
+def test_pressure_solver_inverts_the_neumann_laplacian_exactly():
+    grid = Grid(16, 12, 2.0)
+    rhs = np.random.default_rng(0).standard_normal((12, 16))
+    rhs -= rhs.mean()
+    p = PressureSolver(grid).solve(rhs)
+    assert np.max(np.abs(_laplacian(grid, p) - rhs)) < 1e-11 * np.max(np.abs(rhs))
+
+
+def _exact_stress_divergence():
+    """div(mu (grad w + grad w^T)) for a manufactured (u, v, mu), by sympy."""
+    x, y = s.symbols("x y")
+    u = s.sin(x) * s.cos(2 * y) + s.Rational(1, 3) * y
+    v = s.cos(x) * s.sin(y) ** 2
+    mu = 1 + s.Rational(1, 2) * s.sin(x + y) ** 2
+    fx = s.diff(2 * mu * s.diff(u, x), x) + s.diff(mu * (s.diff(u, y) + s.diff(v, x)), y)
+    fy = s.diff(mu * (s.diff(u, y) + s.diff(v, x)), x) + s.diff(2 * mu * s.diff(v, y), y)
+    return [s.lambdify((x, y), e, "numpy") for e in (u, v, mu, fx, fy)]
+
+
+def test_viscous_operator_is_second_order_and_symmetric():
+    """The assembled full-stress operator against the exact divergence of the stress.
+
+    Interior rows only (the manufactured field does not satisfy the walls' conditions).
+    """
+    u_f, v_f, mu_f, fx_f, fy_f = _exact_stress_divergence()
+    errors = []
+    for n in (32, 64, 128):
+        grid = Grid(n, n, 2 * np.pi)
+        mu = mu_f(*grid.centres)
+        solver = ViscousSolver(grid, mu, mass=0.0)
+        assert abs(solver.matrix - solver.matrix.T).max() < 1e-12 * abs(solver.matrix).max()
+        xu, yu = grid.u_points
+        xv, yv = grid.v_points
+        w = np.concatenate([u_f(xu, yu).ravel(), v_f(xv, yv)[1:-1].ravel()])
+        out = -(solver.matrix @ w)  # the matrix is minus the stress divergence
+        au = out[: n * n].reshape(n, n)
+        av = out[n * n:].reshape(n - 1, n)
+        eu = np.abs(au - fx_f(xu, yu))[2:-2]
+        ev = np.abs(av - fy_f(xv, yv)[1:-1])[2:-2]
+        errors.append(max(eu.max(), ev.max()))
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 1.9), (errors, orders)
+
+
+def test_couette_flow_from_rest_is_reached_exactly_and_divergence_free():
+    grid = Grid(16, 16, 4.0)
+    flow = FlowSolver(grid, reynolds=1e-3)
+    state = flow.rest()
+    mu = np.ones((16, 16))
+    for _ in range(40):
+        state = flow.step(state, mu, dt=0.01)
+    _, y = grid.u_points
+    assert np.max(np.abs(state.u - y)) < 1e-8
+    assert np.max(np.abs(state.v)) < 1e-8
+    assert np.max(np.abs(divergence(grid, state.u, state.v))) < 1e-9
+
+
+def test_two_viscosity_couette_is_exact():
+    """Layers of viscosity 4 (y < 0) and 1 (y > 0) between walls moving at -+H/2.
+
+    The shear stress tau is uniform, du/dy = tau/mu, so u is piecewise linear with
+    tau = H / (H/2 (1/4 + 1)); harmonic corner viscosities make the discrete steady state
+    equal to it at the u points.
+    """
+    grid = Grid(8, 16, 2.0)
+    flow = FlowSolver(grid, reynolds=1e-3)
+    _, yc = grid.centres
+    mu = np.where(yc < 0, 4.0, 1.0)
+    state = flow.rest()
+    for _ in range(60):
+        state = flow.step(state, mu, dt=0.02)
+    height = grid.height
+    tau = height / (height / 2 * (1 / 4 + 1))
+    _, y = grid.u_points
+    exact = np.where(y < 0, -height / 2 + tau * (y + height / 2) / 4,
+                     -height / 2 + tau * height / 8 + tau * y)
+    assert np.max(np.abs(state.u - exact)) < 1e-8
+
+
+@pytest.mark.parametrize("n", [8])
+def test_grid_refuses_too_few_cells(n):
+    with pytest.raises(ValueError, match="4 x 4"):
+        Grid(3, n, 1.0)
