@@ -106,3 +106,37 @@ def test_two_viscosity_couette_is_exact():
 def test_grid_refuses_too_few_cells(n):
     with pytest.raises(ValueError, match="4 x 4"):
         Grid(3, n, 1.0)
+
+
+def test_a_level_set_carried_by_the_computed_couette_flow():
+    """The flow solver and the jet transport together: a circle sheared by u = y.
+
+    The exact solution is phi0(x - y t, y); the computed flow is exact Couette flow, and
+    the jet scheme is then exact up to its interpolation error.
+    """
+    from mcvesicle.engines.levelset.fluid import velocity_at
+    from mcvesicle.engines.levelset.jet import Jet, NodeGrid, advect
+
+    grid = Grid(32, 32, 4.0)
+    flow = FlowSolver(grid, reynolds=1e-3)
+    state = flow.rest()
+    mu = np.ones((32, 32))
+    for _ in range(40):
+        state = flow.step(state, mu, dt=0.01)
+    nodes = NodeGrid(64, 64, 4.0, -2.0)
+
+    def phi0(x, y):
+        dx, dy = x - 2.03, y - 0.017  # the centre off the nodes
+        rho = np.hypot(dx, dy)
+        return rho - 0.8, dx / rho, dy / rho, -dx * dy / rho**3
+
+    jet = Jet.from_function(nodes, phi0)
+    t_end, steps = 0.5, 20
+    for _ in range(steps):
+        jet = advect(nodes, jet, lambda x, y: velocity_at(grid, state, x, y), t_end / steps)
+    x, y = nodes.nodes()
+    exact = phi0(np.mod(x - y * t_end, 4.0), y)[0]
+    band = np.abs(exact) < 0.3
+    error = np.max(np.abs(jet.phi - exact)[band])
+    print("couette transport error", error)
+    assert error < 5e-5  # measured 1.2e-5

@@ -78,3 +78,47 @@ def test_jet_scheme_converges_at_third_order():
     orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
     print("jet errors", errors, "orders", orders)
     assert np.all(orders > 2.6), (errors, orders)
+
+
+def test_zero_contour_is_fourth_order_accurate():
+    from mcvesicle.engines.levelset.contour import zero_contour
+
+    errors = []
+    for n in (16, 32, 64):
+        grid = NodeGrid(n, n, 1.0, 0.0)
+        jet = Jet.from_function(grid, lambda x, y: circle(x, y, 0.47, 0.52, 0.23))
+        px, py = zero_contour(grid, jet, 64)
+        errors.append(np.max(np.abs(np.hypot(px - 0.47, py - 0.52) - 0.23)))
+        steps = np.hypot(np.diff(px, append=px[0]), np.diff(py, append=py[0]))
+        assert np.ptp(steps) < 1e-3 * steps.mean()  # equal arclength
+        assert np.all(np.diff(np.unwrap(np.arctan2(py - 0.52, px - 0.47))) > 0)
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 3.5), (errors, orders)
+
+
+def test_reinitialisation_restores_the_signed_distance():
+    """phi = d (1 + 2 d) keeps the zero set of the distance d to a circle but not |grad phi|
+    = 1; reinitialisation gives d back, with its gradient and cross derivative, at the
+    orders of the Hermite interpolant (4 for phi, 3 for the gradient, 2 for phi_xy)."""
+    from mcvesicle.engines.levelset.reinit import reinitialise
+
+    def stretched(x, y):
+        d, dx, dy, dxy = circle(x, y, 0.47, 0.52, 0.23)
+        g, g1, g2 = d * (1 + 2 * d), 1 + 4 * d, 4.0
+        return g, g1 * dx, g1 * dy, g1 * dxy + g2 * dx * dy
+
+    errors = []
+    for n in (20, 40, 80):
+        grid = NodeGrid(n, n, 1.0, 0.0)
+        jet = reinitialise(grid, Jet.from_function(grid, stretched))
+        x, y = grid.nodes()
+        d, dx, dy, dxy = circle(x, y, 0.47, 0.52, 0.23)
+        band = np.abs(d) < 0.15
+        errors.append([np.max(np.abs(a - b)[band]) for a, b in
+                       ((jet.phi, d), (np.hypot(jet.phi_x - dx, jet.phi_y - dy), 0.0),
+                        (jet.phi_xy, dxy))])
+    errors = np.array(errors)
+    orders = np.log2(errors[:-1] / errors[1:])
+    print("reinit errors", errors.tolist(), "orders", orders.tolist())
+    assert np.all(orders[:, 0] > 3.5) and np.all(orders[:, 1] > 2.5)
+    assert orders[-1, 2] > 1.5, orders  # phi_xy: pre-asymptotic on the coarsest grid

@@ -14,7 +14,7 @@ import importlib.metadata
 import os
 import tomllib
 import uuid
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
 
@@ -253,33 +253,24 @@ def write_netcdf_atomically(ds: xr.Dataset, path: str | os.PathLike[str]) -> Pat
 
     A reader sees either the old file or the complete new one, never a partial file.
     """
-    target = Path(path)
-    target.parent.mkdir(parents=True, exist_ok=True)
-    # O_EXCL with mode 0o666 gives a fresh file whose permissions honour the umask.
-    tmp = target.parent / f".{target.name}.{uuid.uuid4().hex}.nc.tmp"
-    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
-    try:
-        ds.to_netcdf(tmp, engine="h5netcdf")
-        with open(tmp, "r+b") as fh:
-            os.fsync(fh.fileno())
-        os.replace(tmp, target)
-    except BaseException:
-        with contextlib.suppress(OSError):
-            tmp.unlink()
-        raise
-    _fsync_directory(target.parent)
-    return target
+    return _write_atomically(path, lambda tmp: ds.to_netcdf(tmp, engine="h5netcdf"), ".nc.tmp")
 
 
 def write_bytes_atomically(data: bytes, path: str | os.PathLike[str]) -> Path:
-    """Write ``data`` to ``path`` through a fsynced temporary file and a rename."""
+    """Write ``data`` to ``path`` atomically, as :func:`write_netcdf_atomically` does."""
+    return _write_atomically(path, lambda tmp: tmp.write_bytes(data), ".tmp")
+
+
+def _write_atomically(path: str | os.PathLike[str], write: Callable[[Path], object],
+                      suffix: str) -> Path:
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
-    tmp = target.parent / f".{target.name}.{uuid.uuid4().hex}.tmp"
+    # O_EXCL with mode 0o666 gives a fresh file whose permissions honour the umask.
+    tmp = target.parent / f".{target.name}.{uuid.uuid4().hex}{suffix}"
+    os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o666))
     try:
-        with open(tmp, "xb") as fh:
-            fh.write(data)
-            fh.flush()
+        write(tmp)
+        with open(tmp, "r+b") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, target)
     except BaseException:

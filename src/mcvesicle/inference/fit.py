@@ -469,9 +469,10 @@ def infer(obs: Observation, options: Options = Options(),
         results: list[_Bim] = []
         for m in order:
             say(f"boundary-integral fit, M = {m}")
+            # The theory's solution starts M = 2; for other modes it means nothing.
             start = (theory.k.value, theory.psi.value, theory.phi0.value) if m == 2 else None
-            results.append(fit_bim(obs, m, ra, options.viscosity_ratio,
-                                   theory.viscosity_ratio.value, start, options))
+            lam0 = theory.viscosity_ratio.value if m == 2 else 1.0
+            results.append(fit_bim(obs, m, ra, options.viscosity_ratio, lam0, start, options))
             if min(r.rms for r in results) <= 1.5 * max(noise, 1e-6):
                 break
         best = min(results, key=lambda r: r.rms)
@@ -487,10 +488,6 @@ def infer(obs: Observation, options: Options = Options(),
                  "variation zeta_bar = -(1 - H0) kappa_bar (zeta_bar_over_C) gives the same "
                  "angle series at leading order (paper section 2.5): these data cannot tell "
                  "the two apart")
-    fit.regime = classify(obs.tau, _continuous(fit, obs)).regime
+    # The fitted series lies on the data's branch up to multiples of pi: unwrap it.
+    fit.regime = classify(obs.tau, np.unwrap(2 * fit.fitted) / 2).regime
     return fit
-
-
-def _continuous(fit: Fit, obs: Observation) -> Array:
-    """The fitted angle, unwrapped (the residuals are modulo pi)."""
-    return np.unwrap(2 * fit.fitted) / 2

@@ -130,43 +130,6 @@ def kress_weights(n: int) -> Array:
     return _circulant(_kress_column(n))
 
 
-def _pairwise(curve: Curve) -> tuple[Array, Array, Array]:
-    """r = X_i - X_j and rho^2 for all node pairs, (..., N, N), with r_ii := X'_i, rho_ii^2 := s'^2.
-
-    The diagonal substitution makes ``r r^T / rho^2 -> t t^T`` and ``log rho^2 -> log s'^2``.
-    """
-    n = curve.n_points
-    diag = np.arange(n)
-    rx = curve.x[..., :, None] - curve.x[..., None, :]
-    ry = curve.y[..., :, None] - curve.y[..., None, :]
-    rx[..., diag, diag] = curve.dx
-    ry[..., diag, diag] = curve.dy
-    r2 = rx * rx
-    r2 += ry * ry
-    return rx, ry, r2
-
-
-def _tensor_blocks(c: Array, rx: Array, ry: Array, iso: Array | None = None) -> Array:
-    """The (..., 2N, 2N) matrix with blocks c r_a r_b (+ iso on the diagonal blocks).
-
-    Written in place into the output to keep the number of N x N temporaries small.
-    """
-    n = c.shape[-1]
-    out = np.empty((*c.shape[:-2], 2 * n, 2 * n))
-    xx, xy, yx, yy = out[..., :n, :n], out[..., :n, n:], out[..., n:, :n], out[..., n:, n:]
-    np.multiply(c, rx, out=xy)
-    xy *= ry
-    yx[...] = xy
-    np.multiply(c, rx, out=xx)
-    xx *= rx
-    np.multiply(c, ry, out=yy)
-    yy *= ry
-    if iso is not None:
-        xx += iso
-        yy += iso
-    return out
-
-
 def single_layer_matrix(curve: Curve) -> Array:
     """Matrix (..., 2N, 2N) of S on Gamma acting on [f_x; f_y] (Kress + trapezoid, see module).
 
@@ -211,17 +174,37 @@ def _single_layer_kernel(x: Array, y: Array, dx: Array, dy: Array, speed: Array,
 def double_layer_matrix(curve: Curve) -> Array:
     """Matrix (..., 2N, 2N) of the principal-value D on Gamma acting on [q_x; q_y] (trapezoid).
 
-    D_ij = (h/pi) (r_ij . n_j) s'_j r_ij r_ij^T / rho_ij^4, diagonal -(h/(2 pi)) H_i s'_i t_i t_i^T.
+    D_ij = (h/pi) (r_ij . n_j) s'_j r_ij r_ij^T / rho_ij^4, diagonal -(h/(2 pi)) H_i s'_i t_i t_i^T
+    (one compiled pass over the node pairs).
     """
     n = curve.n_points
+    batch = curve.x.shape[:-1]
+    flat = [np.ascontiguousarray(a).reshape(-1, n)
+            for a in (curve.x, curve.y, curve.dx, curve.dy, curve.speed, curve.curvature)]
+    out = np.empty((flat[0].shape[0], 2 * n, 2 * n))
+    _double_layer_kernel(*flat, out)
+    return out.reshape(*batch, 2 * n, 2 * n)
+
+
+@numba.njit(cache=True)
+def _double_layer_kernel(x: Array, y: Array, dx: Array, dy: Array, speed: Array,
+                         curvature: Array, out: Array) -> None:
+    k, n = x.shape
     h = 2.0 * np.pi / n
-    rx, ry, r2 = _pairwise(curve)
-    # (r . n_j) s'_j = r_x dy_j - r_y dx_j; c_ij = (h/pi) (r . n_j) s'_j / rho^2.
-    c = (h / np.pi) * (rx * curve.dy[..., None, :] - ry * curve.dx[..., None, :]) / r2
-    diag = np.arange(n)
-    c[..., diag, diag] = -(h / (2.0 * np.pi)) * curve.curvature * curve.speed
-    c /= r2
-    return _tensor_blocks(c, rx, ry)
+    for c in range(k):
+        for i in range(n):
+            for j in range(n):
+                if i == j:  # the limit: r -> X'_i, (r . n) s' / rho^4 -> -H s' / (2 s'^2)
+                    rx, ry = dx[c, i], dy[c, i]
+                    r2 = rx * rx + ry * ry
+                    w = -(h / (2.0 * np.pi)) * curvature[c, i] * speed[c, i] / r2
+                else:
+                    rx, ry = x[c, i] - x[c, j], y[c, i] - y[c, j]
+                    r2 = rx * rx + ry * ry
+                    w = (h / np.pi) * (rx * dy[c, j] - ry * dx[c, j]) / (r2 * r2)
+                out[c, i, j] = w * rx * rx
+                out[c, i, n + j] = out[c, n + i, j] = w * rx * ry
+                out[c, n + i, n + j] = w * ry * ry
 
 
 def _matvec(matrix: Array, q: ArrayLike) -> Array:

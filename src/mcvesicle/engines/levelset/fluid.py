@@ -1,8 +1,8 @@
 """Incompressible flow on a staggered (MAC) grid: the fluid part of the level-set engine.
 
-Status: this module is the first building block of the Eulerian engine (issue "level-set
-engine"); the interface transport and the membrane forces are not written yet, so there is
-no ``engine = "levelset"``. It is verified on its own (tests/test_levelset_fluid.py).
+Status: a building block of the Eulerian engine (docs/levelset.md). The interface
+transport (jet.py, reinit.py, contour.py) exists, the membrane forces and their coupling
+do not yet, so there is no ``engine = "levelset"``. Verified in tests/test_levelset_fluid.py.
 
 Setting. A box x in [0, L_x) (periodic) by y in [-L_y/2, L_y/2] between walls moving with
 velocities ``wall_speed * (+-L_y/2)`` (simple shear of unit rate for wall_speed = 1).
@@ -275,3 +275,43 @@ class FlowSolver:
         dvdy = (v[2:] - v[:-2]) / (2 * h)
         adv_v = u_at_v * dvdx + vi * dvdy
         return adv_u, adv_v
+
+
+def velocity_at(grid: Grid, state: FlowState, x: Array, y: Array, wall_speed: float = 1.0
+                ) -> tuple[Array, Array, Array, Array, Array, Array]:
+    """u, v and their first derivatives at points, by bilinear interpolation of the MAC field.
+
+    Second order for the velocity, first order for its (cell-wise constant along one axis)
+    gradient; exact for the linear fields of Couette flow. Periodic in x; u uses the wall
+    values (+-wall_speed * height/2) above and below its outermost rows, v is zero on the
+    walls. Returns the signature of :data:`.jet.Velocity`.
+    """
+    h = grid.h
+    top = wall_speed * grid.height / 2
+    u_ext = np.vstack([np.full((1, grid.nx), -top), state.u, np.full((1, grid.nx), top)])
+    # u rows: walls at y = -+height/2, interior rows at cell-centre heights.
+    u_y = np.concatenate([[-grid.height / 2], grid.u_points[1][:, 0], [grid.height / 2]])
+    u_val, u_dx, u_dy = _bilinear(u_ext, np.arange(grid.nx) * h, u_y, x, y, grid.width)
+    v_y = grid.v_points[1][:, 0]
+    v_val, v_dx, v_dy = _bilinear(state.v, (np.arange(grid.nx) + 0.5) * h, v_y, x, y,
+                                  grid.width)
+    return u_val, v_val, u_dx, u_dy, v_dx, v_dy
+
+
+def _bilinear(field: Array, xs: Array, ys: Array, x: Array, y: Array, width: float
+              ) -> tuple[Array, Array, Array]:
+    """Bilinear interpolant of field (len(ys), len(xs)) on a grid periodic in x (spacing of
+    xs uniform), non-uniform rows ys; value and derivatives at the points."""
+    hx = xs[1] - xs[0]
+    sx = np.mod(x - xs[0], width) / hx
+    i = np.minimum(sx.astype(int), xs.size - 1)
+    s = sx - i
+    i1 = (i + 1) % xs.size
+    j = np.clip(np.searchsorted(ys, y) - 1, 0, ys.size - 2)
+    hy = ys[j + 1] - ys[j]
+    t = np.clip((y - ys[j]) / hy, 0.0, 1.0)
+    f00, f10, f01, f11 = field[j, i], field[j, i1], field[j + 1, i], field[j + 1, i1]
+    value = (1 - s) * (1 - t) * f00 + s * (1 - t) * f10 + (1 - s) * t * f01 + s * t * f11
+    ddx = ((1 - t) * (f10 - f00) + t * (f11 - f01)) / hx
+    ddy = ((1 - s) * (f01 - f00) + s * (f11 - f10)) / hy
+    return value, ddx, ddy
