@@ -291,10 +291,10 @@ def velocity_at(grid: Grid, state: FlowState, x: Array, y: Array, wall_speed: fl
     u_ext = np.vstack([np.full((1, grid.nx), -top), state.u, np.full((1, grid.nx), top)])
     # u rows: walls at y = -+height/2, interior rows at cell-centre heights.
     u_y = np.concatenate([[-grid.height / 2], grid.u_points[1][:, 0], [grid.height / 2]])
-    u_val, u_dx, u_dy = _bilinear(u_ext, np.arange(grid.nx) * h, u_y, x, y, grid.width)
+    u_x = np.arange(grid.nx, dtype=np.float64) * h
+    u_val, u_dx, u_dy = _bilinear(u_ext, u_x, u_y, x, y, grid.width)
     v_y = grid.v_points[1][:, 0]
-    v_val, v_dx, v_dy = _bilinear(state.v, (np.arange(grid.nx) + 0.5) * h, v_y, x, y,
-                                  grid.width)
+    v_val, v_dx, v_dy = _bilinear(state.v, u_x + 0.5 * h, v_y, x, y, grid.width)
     return u_val, v_val, u_dx, u_dy, v_dx, v_dy
 
 
