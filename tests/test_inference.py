@@ -141,6 +141,7 @@ def test_cli_infers_from_a_csv_in_physical_units(tmp_path: Path):
     (["--out", "fit.json", "--radius", "1e-5"], "together"),
     (["--out", "fit.json", "--model", "magic"], "--model"),
     (["--out", "fit.json", "--time-unit", "seconds"], "--shear-rate"),
+    (["--out", "fit.json", "--bim-points", "15"], "--bim-points"),
 ])
 def test_cli_refuses_bad_options_and_writes_nothing(tmp_path: Path, args, message):
     tau, angle = _series()

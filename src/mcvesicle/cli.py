@@ -294,6 +294,10 @@ def infer(
         "--viscosity", help="Outer viscosity in Pa s.")] = None,
     temperature: Annotated[float, typer.Option("--temperature", help="For k_B T, in K.")
                            ] = 296.0,
+    bim_points: Annotated[int, typer.Option(
+        "--bim-points", help="Points of the full simulations (even, >= 16).")] = 32,
+    bim_dt: Annotated[float, typer.Option("--bim-dt", help="Their time step (strain).")
+                      ] = 0.01,
     quiet: Quiet = False,
 ) -> None:
     """Infer the membrane's material variation from an inclination-angle series."""
@@ -303,6 +307,7 @@ def infer(
     from .inference.data import read_observation
     from .inference.fit import Options
     from .inference.fit import infer as run_inference
+    from .inference.models import BimResolution
     from .io import write_bytes_atomically
     from .plots.inference import plot_fit
 
@@ -317,6 +322,10 @@ def infer(
                         ("--temperature", temperature)):
         if value is not None and not value > 0:
             _fail(f"{name}: must be > 0, got {value}")
+    if bim_points < 16 or bim_points % 2:
+        _fail(f"--bim-points: must be even and >= 16, got {bim_points}")
+    if not 0 < bim_dt <= 0.1:
+        _fail(f"--bim-dt: must lie in (0, 0.1], got {bim_dt}")
     physical = (radius, viscosity, shear_rate)
     if (radius is not None or viscosity is not None) and None in physical:
         _fail("give --radius, --viscosity and --shear-rate together for the bending "
@@ -324,7 +333,7 @@ def infer(
     with _user_errors():
         obs = read_observation(data, shear_rate, unit)  # type: ignore[arg-type]
         options = Options(viscosity_ratio=viscosity_ratio, model=model,  # type: ignore[arg-type]
-                          c=c, h0=h0)
+                          c=c, h0=h0, resolution=BimResolution(bim_points, bim_dt))
         start = time.perf_counter()
 
         def say(message: str) -> None:

@@ -407,11 +407,14 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
     if start is not None:
         starts = np.array([[min(start[0], k_top), start[1], start[2], *extra]])
     else:
-        grid = [[k, ph, data[0], *extra] for k in (0.5, 1.5, 4.0, 12.0, 40.0) if k < k_top
+        grid = [[k, ph, data[0], *extra] for k in np.geomspace(0.5, k_top, 7)
                 for ph in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
         starts = np.array(grid)
-        misfit = np.sqrt(np.nanmean(wrap(simulate(starts)[0] - data) ** 2, axis=1))
-        starts = starts[np.argsort(np.nan_to_num(misfit, nan=np.inf))[:1]]
+        residual = wrap(simulate(starts)[0] - data)
+        ok = np.all(np.isfinite(residual), axis=1)  # failed runs rank last
+        misfit = np.where(ok, np.sqrt(np.mean(np.where(ok[:, None], residual, 0.0) ** 2,
+                                              axis=1)), np.inf)
+        starts = starts[np.argsort(misfit)[:1]]
     p = starts.shape[1]
     # B/<B> = 1 + eps kappa_bar cos(...) must stay positive: k < 1/(eps C).
     k_max = min(60.0, 0.95 / (eps_from_reduced_area(reduced_area) * options.c))
