@@ -122,3 +122,30 @@ def test_reinitialisation_restores_the_signed_distance():
     print("reinit errors", errors.tolist(), "orders", orders.tolist())
     assert np.all(orders[:, 0] > 3.5) and np.all(orders[:, 1] > 2.5)
     assert orders[-1, 2] > 1.5, orders  # phi_xy: pre-asymptotic on the coarsest grid
+
+
+def test_material_label_is_extended_along_normals():
+    """cos theta0 (1 + 2 d) extended from a circle centred at the label's origin is
+    cos theta0 again (constant along the radial normals), within three cells of the
+    interface, at the orders of the Hermite interpolant."""
+    from mcvesicle.engines.levelset.material import extend, label_jets
+
+    errors = []
+    for n in (20, 40, 80):
+        grid = NodeGrid(n, n, 1.0, 0.0)
+        level_set = Jet.from_function(grid, lambda x, y: circle(x, y, 0.47, 0.52, 0.23))
+        cos, _ = label_jets(grid, (0.47, 0.52))
+        d, dx, dy, dxy = level_set.phi, level_set.phi_x, level_set.phi_y, level_set.phi_xy
+        g = 1 + 2 * d  # spoil the field off the interface, keep it on
+        spoilt = Jet(cos.phi * g, cos.phi_x * g + 2 * cos.phi * dx,
+                     cos.phi_y * g + 2 * cos.phi * dy,
+                     cos.phi_xy * g + 2 * (cos.phi_x * dy + cos.phi_y * dx) + 2 * cos.phi * dxy)
+        fixed = extend(grid, level_set, spoilt)
+        band = np.abs(d) < 3 * grid.h
+        errors.append([np.max(np.abs(fixed.phi - cos.phi)[band]),
+                       np.max(np.hypot(fixed.phi_x - cos.phi_x, fixed.phi_y - cos.phi_y)[band]),
+                       np.max(np.abs(fixed.phi_xy - cos.phi_xy)[band])])
+    errors = np.array(errors)
+    orders = np.log2(errors[:-1] / errors[1:])
+    print("extension errors", errors.tolist(), "orders", orders.tolist())
+    assert np.all(orders[:, 0] > 3.5) and np.all(orders[:, 1] > 2.5) and orders[-1, 2] > 2.0

@@ -70,7 +70,7 @@ class ClosedCurve:
 
 def reinitialise(grid: NodeGrid, jet: Jet, contour_points: int | None = None) -> Jet:
     """The jet of the signed distance to the current zero set (module docstring)."""
-    n = contour_points or 8 * max(grid.nx, grid.ny)
+    n = contour_points or 4 * max(grid.nx, grid.ny)
     curve = ClosedCurve(*zero_contour(grid, jet, n))
     x, y = grid.nodes()
     sign = np.where(jet.phi < 0, -1.0, 1.0)
