@@ -363,7 +363,10 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
     fit_lambda = viscosity_ratio is None
     fit_area = obs.deformation is not None
     sigma_angle = max(noise_level(obs), 1e-4)
-    sigma_d = (max(_noise(obs.deformation), 1e-5) if obs.deformation is not None else 1.0)
+    # D's weight: its noise, but no finer than 1 % of D (the model's own error; noise-free
+    # data would otherwise let D outweigh the angle entirely).
+    sigma_d = (max(_noise(obs.deformation), 0.01 * float(np.mean(obs.deformation)), 1e-6)
+               if obs.deformation is not None else 1.0)
 
     def unpack(row: Array) -> PaperParameters:
         i = 3
