@@ -20,7 +20,9 @@ Stages (``model = "auto"``):
    from the theory's solution, then the modes whose passage frequency M/(4 pi) carries the
    most power in the series, from a grid of starts, until one explains the data to within
    1.5 times the noise. The finite-difference Jacobian is one batched ensemble run. The M
-   with the smallest residual is reported, with the residuals of those tried.
+   with the smallest residual is reported, with the residuals of those tried. If even that
+   one misses the data, it is fitted once more with finer simulations (half the step, 1.5
+   times the points), from its coarse solution.
 
 Standard errors come from the local curvature of the misfit, cov = s^2 (J^T J)^-1 with
 s^2 the residual variance; derived quantities by linear propagation. They describe the
@@ -32,7 +34,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -482,6 +484,20 @@ def infer(obs: Observation, options: Options = Options(),
             if min(r.rms for r in results) <= 1.5 * max(noise, 1e-6):
                 break
         best = min(results, key=lambda r: r.rms)
+        if best.rms > 1.5 * max(noise, 1e-6):
+            # The best mode still misses the data: refine the simulations once (half the
+            # step, 1.5 times the points) and start from the coarse solution.
+            coarse = options.resolution
+            fine = replace(options, resolution=BimResolution(
+                2 * round(0.75 * coarse.points), 0.5 * coarse.dt))
+            say(f"boundary-integral fit, M = {best.mode}, finer: N {fine.resolution.points}, "
+                f"dt {fine.resolution.dt:g}")
+            lam0 = best.viscosity_ratio.value
+            refined = fit_bim(obs, best.mode, best.reduced_area.value, options.viscosity_ratio,
+                              lam0, (best.k.value, best.phase.value, best.phi0.value), fine)
+            if refined.rms < best.rms:
+                results = [r for r in results if r.mode != best.mode] + [refined]
+                best = refined
         ra_est = (best.reduced_area if obs.deformation is not None
                   else Estimate(ra, theory.reduced_area.stderr))
         fit = Fit(best.k, Estimate(best.mode, 0.0), ra_est, best.viscosity_ratio, best.phase,
