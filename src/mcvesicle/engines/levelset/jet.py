@@ -142,6 +142,14 @@ def advect(grid: NodeGrid, jet: Jet, velocity: Velocity, dt: float) -> Jet:
         # grad phi_new = G^T grad H(X)
         return value, g[..., 0, 0] * hx + g[..., 1, 0] * hy, g[..., 0, 1] * hx + g[..., 1, 1] * hy
 
+    return jet_of(value_and_gradient, x, y, eps)
+
+
+def jet_of(value_and_gradient: Callable[[Array, Array], tuple[Array, Array, Array]],
+           x: Array, y: Array, eps: float) -> Jet:
+    """The jet at (x, y) of a field known with its gradient at any points: phi_xy from
+    centred differences of the gradient, (phi_y(x + eps) - phi_y(x - eps) + phi_x(y + eps)
+    - phi_x(y - eps)) / (4 eps), symmetric in the two orders of differentiation."""
     phi, phi_x, phi_y = value_and_gradient(x, y)
     east_y = value_and_gradient(x + eps, y)[2]
     west_y = value_and_gradient(x - eps, y)[2]

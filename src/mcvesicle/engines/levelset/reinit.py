@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from scipy.spatial import cKDTree
 
 from .contour import zero_contour
-from .jet import Jet, NodeGrid
+from .jet import Jet, NodeGrid, jet_of
 
 Array = NDArray[np.float64]
 
@@ -81,10 +81,4 @@ def reinitialise(grid: NodeGrid, jet: Jet, contour_points: int | None = None) ->
         d = np.hypot(qx.ravel() - p[0], qy.ravel() - p[1]).reshape(qx.shape)
         return sign * d, normal[0].reshape(qx.shape), normal[1].reshape(qx.shape)
 
-    phi, phi_x, phi_y = distance_gradient(x, y)
-    east_y = distance_gradient(x + eps, y)[2]
-    west_y = distance_gradient(x - eps, y)[2]
-    north_x = distance_gradient(x, y + eps)[1]
-    south_x = distance_gradient(x, y - eps)[1]
-    phi_xy = 0.5 * ((east_y - west_y) + (north_x - south_x)) / (2 * eps)
-    return Jet(phi, phi_x, phi_y, phi_xy)
+    return jet_of(distance_gradient, x, y, eps)
