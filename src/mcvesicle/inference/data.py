@@ -35,17 +35,12 @@ class DataError(McvesicleError, ValueError):
 
 @dataclass(frozen=True)
 class Observation:
-    """tau (strain units, starting at 0), the unwrapped angle, and D if measured."""
+    """tau (strain units, from 0 at the first sample), the unwrapped angle, and D if measured."""
 
     tau: Array
     angle: Array
     deformation: Array | None = None
     source: str = ""
-    time_offset: float = 0.0  # strain time of the first sample in the source's clock
-
-    @property
-    def span(self) -> float:
-        return float(self.tau[-1] - self.tau[0])
 
 
 def observation(
@@ -91,7 +86,7 @@ def observation(
         d = np.asarray(deformation, dtype=float)
         if np.any(d < 0) or np.any(d >= 1):
             raise DataError(f"{source}: deformation must lie in [0, 1) (Taylor's D)")
-    return Observation(time - time[0], unwrapped, d, source, float(time[0]))
+    return Observation(time - time[0], unwrapped, d, source)
 
 
 def _check_radians(angle: Array, source: str) -> None:
