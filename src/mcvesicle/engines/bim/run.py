@@ -4,8 +4,9 @@ The loop takes geometrically growing start-up steps over [0, dt] (so that the fa
 relaxation is resolved), then constant steps dt with the configured scheme. After every
 step a monitor checks the area and length against their initial values; a non-finite
 value or a drift past ``numerics.area_tol`` / ``length_tol`` stops that vesicle with
-status ``failed: <reason>``, and everything computed before is kept. A checkpoint file
-holding the whole state (history, step, saved frames) is written atomically every
+status ``failed: <reason>``, and everything computed before is kept; so does a linear
+solve that misses ``numerics.linear_tol``. A checkpoint file holding the whole state
+(history, step, saved frames, the linear solver's factors) is written atomically every
 ``numerics.checkpoint_every`` steps, so that a killed run resumes and ends bitwise as an
 uninterrupted one.
 """
