@@ -49,6 +49,46 @@ def conservation() -> None:
                   f"length {drift(ds, 'length'):.2e}, status {ds.attrs['status']}")
 
 
+def linear_solver() -> None:
+    print("## Linear solver: GMRES with frozen LU factors against a dense LU per step")
+    from mcvesicle.engines.bim import krylov, solver
+
+    iterations: list[int] = []
+    renewals = [0]
+    systems: list[solver.System] = []
+    gmres, renew, assemble = solver.gmres, krylov.FrozenLU.renew, solver.assemble
+
+    def counted_gmres(*args, **kwargs):
+        result = gmres(*args, **kwargs)
+        iterations.append(int(result.iterations.max()))
+        return result
+
+    def counted_renew(self, matrices, key, which):
+        renewals[0] += int(np.count_nonzero(which))
+        return renew(self, matrices, key, which)
+
+    def kept_assemble(*args):
+        systems[:] = [assemble(*args)]
+        return systems[0]
+
+    solver.gmres, krylov.FrozenLU.renew, solver.assemble = (counted_gmres, counted_renew,
+                                                            kept_assemble)
+    try:
+        case = ({"reduced_area": 0.65, "capillary": 10.0},
+                {"points": 64, "t_end": 10.0, "spacing": "parameter"})
+        fast = bim(*case, initial={"kind": "ellipse"})
+        condition = np.linalg.cond(systems[0].matrix()[0])
+    finally:
+        solver.gmres, krylov.FrozenLU.renew, solver.assemble = gmres, renew, assemble
+    direct = bim(case[0], {**case[1], "linear_solver": "direct"}, initial={"kind": "ellipse"})
+    difference = max(float(np.max(np.abs(fast[c].values - direct[c].values))) for c in "xy")
+    steady = iterations[len(iterations) // 10:]  # past the start-up
+    print(f"R_A 0.65, N 64, dt 0.01, 1000 steps: {np.mean(steady):.1f} GMRES iterations per "
+          f"step, {renewals[0]} renewals of the factors ({len(iterations)} solves), "
+          f"condition number of the last matrix {condition:.1e}")
+    print(f"largest position difference from the dense solve: {difference:.1e}")
+
+
 def spectral_filter() -> None:
     print("## Filter: near-Nyquist content of x (max |mode| >= 28 of 32) over strain 20")
     for ra, extra, numerics in (
@@ -129,6 +169,6 @@ def fig3a() -> None:
 
 if __name__ == "__main__":
     with threadpool_limits(1):
-        for part in (conservation, spectral_filter, temporal_order, closed_forms, fig3a,
-                     critical_lambda):
+        for part in (conservation, linear_solver, spectral_filter, temporal_order,
+                     closed_forms, fig3a, critical_lambda):
             part()

@@ -67,13 +67,18 @@ def test_viscous_operator_is_second_order_and_symmetric():
     assert np.all(orders > 1.9), (errors, orders)
 
 
-def test_couette_flow_from_rest_is_reached_exactly_and_divergence_free():
-    grid = Grid(16, 16, 4.0)
+def from_rest(grid: Grid, mu, steps: int, dt: float):
+    """The flow between the shearing walls after ``steps`` steps from rest (Re = 1e-3)."""
     flow = FlowSolver(grid, reynolds=1e-3)
     state = flow.rest()
-    mu = np.ones((16, 16))
-    for _ in range(40):
-        state = flow.step(state, mu, dt=0.01)
+    for _ in range(steps):
+        state = flow.step(state, mu, dt=dt)
+    return state
+
+
+def test_couette_flow_from_rest_is_reached_exactly_and_divergence_free():
+    grid = Grid(16, 16, 4.0)
+    state = from_rest(grid, np.ones((16, 16)), 40, 0.01)
     _, y = grid.u_points
     assert np.max(np.abs(state.u - y)) < 1e-8
     assert np.max(np.abs(state.v)) < 1e-8
@@ -88,12 +93,8 @@ def test_two_viscosity_couette_is_exact():
     equal to it at the u points.
     """
     grid = Grid(8, 16, 2.0)
-    flow = FlowSolver(grid, reynolds=1e-3)
     _, yc = grid.centres
-    mu = np.where(yc < 0, 4.0, 1.0)
-    state = flow.rest()
-    for _ in range(60):
-        state = flow.step(state, mu, dt=0.02)
+    state = from_rest(grid, np.where(yc < 0, 4.0, 1.0), 60, 0.02)
     height = grid.height
     tau = height / (height / 2 * (1 / 4 + 1))
     _, y = grid.u_points
@@ -102,10 +103,9 @@ def test_two_viscosity_couette_is_exact():
     assert np.max(np.abs(state.u - exact)) < 1e-8
 
 
-@pytest.mark.parametrize("n", [8])
-def test_grid_refuses_too_few_cells(n):
+def test_grid_refuses_too_few_cells():
     with pytest.raises(ValueError, match="4 x 4"):
-        Grid(3, n, 1.0)
+        Grid(3, 8, 1.0)
 
 
 def test_a_level_set_carried_by_the_computed_couette_flow():
@@ -118,11 +118,7 @@ def test_a_level_set_carried_by_the_computed_couette_flow():
     from mcvesicle.engines.levelset.jet import Jet, NodeGrid, advect
 
     grid = Grid(32, 32, 4.0)
-    flow = FlowSolver(grid, reynolds=1e-3)
-    state = flow.rest()
-    mu = np.ones((32, 32))
-    for _ in range(40):
-        state = flow.step(state, mu, dt=0.01)
+    state = from_rest(grid, np.ones((32, 32)), 40, 0.01)
     nodes = NodeGrid(64, 64, 4.0, -2.0)
 
     def phi0(x, y):

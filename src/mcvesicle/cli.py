@@ -341,8 +341,7 @@ def infer(
                 typer.echo(f"[{time.perf_counter() - start:6.1f} s] {message}", err=True)
 
         fit = run_inference(obs, options, progress=say)
-    result = fit.to_json(radius, viscosity, shear_rate if radius is not None else None,
-                         temperature)
+    result = fit.to_json(radius, viscosity, shear_rate, temperature)
     k, m = fit.kappa_bar_over_c, int(fit.mode.value)
     fig = plot_fit(fit.tau, fit.data, fit.fitted, title=f"{data.name}: {fit.model} fit",
                    summary=f"M = {m}, kappa_bar/C = {k.value:.3g}, {fit.regime}, "
