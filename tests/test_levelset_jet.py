@@ -113,7 +113,7 @@ def test_reinitialisation_restores_the_signed_distance():
         jet = reinitialise(grid, Jet.from_function(grid, stretched))
         x, y = grid.nodes()
         d, dx, dy, dxy = circle(x, y, 0.47, 0.52, 0.23)
-        band = np.abs(d) < 0.15
+        band = np.abs(d) < 4 * grid.h  # the accurate band (reinit.BAND_CELLS = 6)
         errors.append([np.max(np.abs(a - b)[band]) for a, b in
                        ((jet.phi, d), (np.hypot(jet.phi_x - dx, jet.phi_y - dy), 0.0),
                         (jet.phi_xy, dxy))])

@@ -33,6 +33,7 @@ from pydantic import (
     ConfigDict,
     Field,
     ValidationError,
+    field_validator,
     model_validator,
 )
 
@@ -168,6 +169,57 @@ class Numerics(BaseModel):
         return self
 
 
+class LevelSet(BaseModel):
+    """The Eulerian engine's box and grid (``engine = "levelset"``), lengths in units of a.
+
+    The box is periodic in x, [0, width), with walls at y = +-height/2 that move at
+    +-height/2 (simple shear) or rest (``physics.flow = "none"``); ``cells`` square cells
+    across the width. The vesicle's centroid starts at (width/2, 0) + ``initial.center``.
+    """
+
+    model_config = _STRICT
+    cells: Int = Field(default=64, ge=16, le=1024)
+    box: tuple[Float, Float] = (8.0, 8.0)
+    reynolds: Float = Field(default=1e-3, ge=0.0, le=100.0)
+    reinit_every: Int = Field(default=10, ge=1)
+    fields_every: Int = Field(default=0, ge=0)  # steps between saved grid fields; 0: none
+    linear_tol: Float = Field(default=1e-9, ge=1e-13, le=1e-4)  # GMRES relative residual
+
+    @field_validator("box")
+    @classmethod
+    def _box_size(cls, box: tuple[float, float]) -> tuple[float, float]:
+        if min(box) < 3.0:
+            raise ValueError(f"width and height must be at least 3 (a vesicle has radius "
+                             f"about 1), got {list(box)}")
+        return box
+
+    @model_validator(mode="after")
+    def _cells(self) -> LevelSet:
+        width, height = self.box
+        cells_y = height * self.cells / width
+        if abs(cells_y - round(cells_y)) > 1e-9 or round(cells_y) < 16:
+            raise ValueError(f"box height / width * cells must be a whole number of cells "
+                             f"(at least 16), got {cells_y:.6g}")
+        return self
+
+    @property
+    def cells_y(self) -> int:
+        return round(self.box[1] * self.cells / self.box[0])
+
+    @property
+    def spacing(self) -> float:
+        return self.box[0] / self.cells
+
+    @property
+    def membrane_points(self) -> int:
+        """Points on the membrane: one per two cells along its length 2 pi, even, >= 16.
+
+        The continuum surface force spreads over four cells, so the grid cannot resolve
+        point forces that vary faster (kept coarser, the coupled system stays well posed).
+        """
+        return max(16, 2 * round(math.pi / (2.0 * self.spacing)))
+
+
 class Output(BaseModel):
     model_config = _STRICT
     save_every: Int = Field(default=1, ge=1)
@@ -234,11 +286,12 @@ class Config(BaseModel):
     """A whole run: engine, physics, membrane, initial state, numerics, output."""
 
     model_config = _STRICT
-    engine: Literal["theory", "bim"] = "theory"
+    engine: Literal["theory", "bim", "levelset"] = "theory"
     physics: Physics
     membrane: Membrane = Membrane()
     initial: Initial = Initial()
     numerics: Numerics = Numerics()
+    levelset: LevelSet = LevelSet()
     output: Output = Output()
 
     @model_validator(mode="before")
@@ -272,6 +325,8 @@ class Config(BaseModel):
                     f"numerics.points ({self.numerics.points}) cannot resolve mode {top}: "
                     f"need at least {2 * top + 2}"
                 )
+        if self.engine == "levelset":
+            self._levelset_specific()
         if self.engine == "theory":
             if self.initial.kind != "modes":
                 raise ValueError("initial.kind: the theory engine supports only 'modes'")
@@ -286,6 +341,29 @@ class Config(BaseModel):
                     f"({top})"
                 )
         return self
+
+    def _levelset_specific(self) -> None:
+        if self.physics.reduced_area >= 1.0:
+            raise ValueError("physics.reduced_area: the level-set engine needs a value below 1 "
+                             "(as the boundary-integral engine)")
+        if self.physics.flow not in ("shear", "none"):
+            raise ValueError("physics.flow: the level-set engine supports 'shear' (moving "
+                             "walls) and 'none'")
+        # numerics.order is not checked: the engine is first order (SBDF1) and says so in
+        # its output; a non-default point count, though, would be silently ignored.
+        if self.numerics.points != Numerics.model_fields["points"].default:
+            raise ValueError("numerics.points: the level-set engine samples the membrane at "
+                             "one point per two cells; set levelset.cells instead")
+        top = self.highest_mode
+        if 2 * top + 2 > self.levelset.membrane_points:
+            raise ValueError(f"levelset.cells ({self.levelset.cells}) cannot resolve mode "
+                             f"{top} on the membrane: it has "
+                             f"{self.levelset.membrane_points} points")
+        height = self.levelset.box[1]
+        cy = self.initial.center[1]
+        if abs(cy) + 1.5 > height / 2:
+            raise ValueError(f"initial.center: the vesicle must start at least 1.5 from the "
+                             f"walls (box height {height:g}), got y = {cy:g}")
 
     @property
     def theory_modes(self) -> int:

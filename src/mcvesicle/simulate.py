@@ -25,8 +25,8 @@ def run(
 ) -> xr.Dataset:
     """Simulate ``config`` with the engine it names and return its Trajectory dataset.
 
-    ``checkpoint`` (boundary-integral engine) is a file the run saves its state to as it
-    goes; with ``resume`` a run continues from it.
+    ``checkpoint`` (boundary-integral and level-set engines) is a file the run saves its
+    state to as it goes; with ``resume`` a run continues from it.
     """
     if config.engine == "theory":
         from .engines.theory import run_theory
@@ -36,4 +36,8 @@ def run(
         from .engines.bim.run import run_bim
 
         return run_bim(config, progress=progress, checkpoint=checkpoint, resume=resume)
+    if config.engine == "levelset":
+        from .engines.levelset.run import run_levelset
+
+        return run_levelset(config, progress=progress, checkpoint=checkpoint, resume=resume)
     raise EngineUnavailable(f"engine: '{config.engine}' is not available in this version")

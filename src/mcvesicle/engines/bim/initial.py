@@ -40,8 +40,8 @@ def _modes(config: Config) -> tuple[Array, Array]:
     return x, y
 
 
-def initial_points(config: Config) -> tuple[Array, Array, Array]:
-    """(x, y, label) of the N material points.
+def initial_points(config: Config, n: int | None = None) -> tuple[Array, Array, Array]:
+    """(x, y, label) of the N (``numerics.points`` unless given) material points.
 
     Points are equispaced in arclength (``numerics.spacing = "arclength"``) or in the shape's
     own parameter (polar angle for "modes", ellipse angle for "ellipse"). The material label
@@ -49,7 +49,7 @@ def initial_points(config: Config) -> tuple[Array, Array, Array]:
     B(s(theta))/<B> = 1 + eps kappa(theta)); the curve has length 2 pi and the configured
     reduced area, exactly up to rounding, and its centroid at ``initial.center``.
     """
-    n = config.numerics.points
+    n = n or config.numerics.points
     if config.initial.kind == "ellipse":
         x, y = _ellipse(config.physics.reduced_area, config.initial.inclination)
     else:

@@ -142,8 +142,10 @@ class _State:
             )
 
 
-def _material(configs: Sequence[Config], labels: Array, speed: Array) -> tuple[Array, Array]:
-    """b = B/<B> (normalised by its perimeter average) and a H~ at the labels, (K, N) each."""
+def material_fields(configs: Sequence[Config], labels: Array, speed: Array
+                    ) -> tuple[Array, Array]:
+    """b = B/<B> (normalised by its perimeter average) and a H~ at the labels, (K, N) each;
+    ``speed`` is the length element |dX/dalpha| of the points (the average's weight)."""
     b = np.stack([c.membrane.bending_stiffness(lab) for c, lab in zip(configs, labels,
                                                                         strict=True)])
     b /= (np.sum(b * speed, axis=-1) / np.sum(speed, axis=-1))[:, None]
@@ -217,7 +219,7 @@ def _run(
     curve0 = curve_of(x0)
 
     def physics_for(labels: Array, speed: Array) -> Physics:
-        b, h = _material(configs, labels, speed)
+        b, h = material_fields(configs, labels, speed)
         return Physics(
             viscosity_ratio=np.array([c.physics.viscosity_ratio for c in configs]),
             capillary=np.array([c.physics.capillary for c in configs]),
@@ -317,8 +319,9 @@ def _run(
             progress(state.step / n_steps)
     if progress is not None:
         progress(1.0)
-    return [_trajectory(configs[i], i, frames, state.status[i], state.stopped[i])
-            for i in range(k)]
+    return [trajectory(configs[i], frames.time, [p[i] for p in frames.positions],
+                       [s[i] for s in frames.tension], [lab[i] for lab in frames.labels],
+                       state.status[i], state.stopped[i]) for i in range(k)]
 
 
 def run_bim(
@@ -364,35 +367,38 @@ def _marked_point(pos: Array, labels: Array, cx: Array, cy: Array) -> Array:
     return np.unwrap(phase)
 
 
-def _trajectory(config: Config, i: int, frames: _Frames, status: str, stopped: int
-                ) -> xr.Dataset:
-    end = len(frames.time) if stopped < 0 else stopped
-    pos = np.stack([p[i] for p in frames.positions[:end]])
-    labels = np.stack([lab[i] for lab in frames.labels[:end]])
+def trajectory(config: Config, time: Sequence[float], positions: Sequence[Array],
+               tension: Sequence[Array], labels: Sequence[Array], status: str,
+               stopped: int = -1, engine: str = "bim") -> xr.Dataset:
+    """The Trajectory of saved frames: stacked positions (2N,), tension and material labels
+    (N,) each; frames from ``stopped`` on (if >= 0) are dropped."""
+    end = len(time) if stopped < 0 else stopped
+    pos = np.stack(positions[:end])
+    labs = np.stack(labels[:end])
     n = pos.shape[-1] // 2
     curve = Curve.from_points(pos[:, :n], pos[:, n:])
     n_modes = min(16, n // 2 - 1)
     a, b = _radius_modes(curve, n_modes)
     cx, cy = curve.centroid
     nt = pos.shape[0]
-    bending, curvature = _material([config] * nt, labels, curve.speed)
+    bending, curvature = material_fields([config] * nt, labs, curve.speed)
     return make_trajectory(
-        np.array(frames.time[:end]),
+        np.array(time[:end]),
         x=pos[:, :n],
         y=pos[:, n:],
         bending=bending,
         spontaneous_curvature=curvature,
-        tension=np.stack([s[i] for s in frames.tension[:end]]),
+        tension=np.stack(tension[:end]),
         area=curve.area,
         length=curve.length,
         reduced_area=curve.reduced_area,
         inclination_angle=unwrap_inclination(curve.inclination_angle()),
         deformation=curve.deformation(),
-        material_phase=_marked_point(pos, labels, cx, cy),
+        material_phase=_marked_point(pos, labs, cx, cy),
         modes=np.arange(n_modes + 1),
         a=a,
         b=b,
         config_toml=config.to_toml(),
-        engine="bim",
+        engine=engine,
         status=status,
     )

@@ -33,8 +33,8 @@ import numpy as np
 import pyamg
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.fft import dct, fft, idct, ifft
-from scipy.sparse.linalg import cg
+from scipy.fft import dct, dst, fft, idct, idst, ifft
+from scipy.sparse.linalg import LinearOperator, cg
 
 Array = NDArray[np.float64]
 
@@ -123,17 +123,64 @@ def _wall_corner_viscosity(mu_row: Array) -> Array:
     return 2.0 / (1 / mu_row + 1 / np.roll(mu_row, 1))
 
 
+class LaplacianPreconditioner:
+    """Exact inverse of m - mu_bar lap on each velocity component, by fast transforms.
+
+    The component Laplacians of the MAC grid are diagonal in an FFT in x and, in y, a DST-II
+    for u (Dirichlet at the walls through the ghost row, half a cell out) and a DST-I for
+    the interior v (Dirichlet on the wall rows). For constant viscosity mu_bar the
+    full-stress operator equals mu_bar lap on solenoidal fields and 2 mu_bar lap on
+    gradients, so conjugate gradients preconditioned by this inverse converge at a rate set
+    by 2 max(mu)/min(mu), independent of the grid.
+    """
+
+    def __init__(self, grid: Grid, mass: float, mu_bar: float) -> None:
+        h, nx, ny = grid.h, grid.nx, grid.ny
+        kx = 2.0 * (1.0 - np.cos(2 * np.pi * np.arange(nx) / nx)) / h**2
+        ky_u = 2.0 * (1.0 - np.cos(np.pi * np.arange(1, ny + 1) / ny)) / h**2
+        ky_v = 2.0 * (1.0 - np.cos(np.pi * np.arange(1, ny) / ny)) / h**2
+        self._inv_u = 1.0 / (mass + mu_bar * (ky_u[:, None] + kx[None, :]))
+        self._inv_v = 1.0 / (mass + mu_bar * (ky_v[:, None] + kx[None, :]))
+        self._nu = nx * ny
+        self._shape_u, self._shape_v = (ny, nx), (ny - 1, nx)
+
+    def __call__(self, r: Array) -> Array:
+        ru = r[:self._nu].reshape(self._shape_u)
+        rv = r[self._nu:].reshape(self._shape_v)
+        wu = idst(dst(fft(ru, axis=1), type=2, axis=0) * self._inv_u, type=2, axis=0)
+        wv = idst(dst(fft(rv, axis=1), type=1, axis=0) * self._inv_v, type=1, axis=0)
+        return np.concatenate([np.real(ifft(wu, axis=1)).ravel(),
+                               np.real(ifft(wv, axis=1)).ravel()])
+
+
 class ViscousSolver:
     """The implicit viscous step (Re/dt) w - div(mu (grad w + grad w^T)) = rhs for w = (u, v).
 
     Assembled as a sparse SPD matrix on the unknowns [u (ny nx); v interior ((ny-1) nx)];
-    the wall values of u enter the right-hand side.
+    the wall values of u enter the right-hand side. Solved by conjugate gradients,
+    preconditioned by :class:`LaplacianPreconditioner` (``"fft"``, the default) or by
+    smoothed-aggregation AMG (``"amg"``, pyamg). Measured to 1e-10 on a disc of viscosity
+    lambda in a 8 x 8 box: 8, 18, 26 and 41 iterations for lambda = 1, 2, 4 and 10 at every
+    grid from 64^2 to 256^2 with the fast preconditioner, 66 to 279 growing with the grid
+    with AMG (10 to 60 times slower; docs/levelset.md).
     """
 
-    def __init__(self, grid: Grid, mu: Array, mass: float, tol: float = 1e-10) -> None:
+    def __init__(self, grid: Grid, mu: Array, mass: float, tol: float = 1e-10,
+                 preconditioner: str = "fft") -> None:
         self.grid, self.mass, self.tol = grid, mass, tol
         self.matrix, self._wall_weights = self._assemble(mu)
-        self._amg = pyamg.smoothed_aggregation_solver(self.matrix, symmetry="symmetric")
+        if preconditioner == "fft":
+            inverse = LaplacianPreconditioner(grid, mass, float(np.sqrt(np.max(mu) *
+                                                                        np.min(mu))))
+            n = self.matrix.shape[0]
+            self._preconditioner: object = LinearOperator((n, n), matvec=inverse,
+                                                          dtype=np.float64)
+        elif preconditioner == "amg":
+            amg = pyamg.smoothed_aggregation_solver(self.matrix, symmetry="symmetric")
+            self._preconditioner = amg.aspreconditioner(cycle="V")
+        else:
+            raise ValueError(f"preconditioner must be 'fft' or 'amg', got {preconditioner!r}")
+        self.iterations = 0
 
     def _assemble(self, mu: Array) -> tuple[sp.csr_matrix, tuple[Array, Array]]:
         g = self.grid
@@ -210,8 +257,14 @@ class ViscousSolver:
         b_u[-1] += self._wall_weights[1] * u_top
         b = np.concatenate([b_u.ravel(), rhs_v.ravel()])
         x0 = np.concatenate([guess[0].ravel(), guess[1].ravel()])
-        m = self._amg.aspreconditioner(cycle="V")
-        x, info = cg(self.matrix, b, x0=x0, rtol=self.tol, atol=0.0, M=m, maxiter=200)
+        count = [0]
+
+        def counter(_: Array) -> None:
+            count[0] += 1
+
+        x, info = cg(self.matrix, b, x0=x0, rtol=self.tol, atol=0.0, M=self._preconditioner,
+                     maxiter=500, callback=counter)
+        self.iterations += count[0]
         if info != 0:
             raise RuntimeError(f"viscous solve did not converge (cg info {info})")
         nu = rhs_u.size
@@ -220,11 +273,19 @@ class ViscousSolver:
 
 @dataclass
 class FlowSolver:
-    """One time step of the scheme in the module docstring."""
+    """One time step of the scheme in the module docstring.
+
+    With ``rotational`` (the default) the pressure update is the rotational form
+    p^(n+1) = p^n + dp - 2 mu div u* (Timmermans, Minev & van de Vosse 1996; the factor 2
+    because the viscous term is the full stress): at the small Reynolds numbers of vesicle
+    flows the standard update p^n + dp moves the pressure by only O(Re/dt) per step, while
+    the rotational one makes a constant-viscosity Stokes flow exact after one step.
+    """
 
     grid: Grid
     reynolds: float = 1e-3
     wall_speed: float = 1.0  # shear rate of the walls' motion
+    rotational: bool = True
 
     def __post_init__(self) -> None:
         self._pressure = PressureSolver(self.grid)
@@ -234,27 +295,52 @@ class FlowSolver:
         return FlowState(np.zeros((g.ny, g.nx)), np.zeros((g.ny + 1, g.nx)),
                          np.zeros((g.ny, g.nx)))
 
-    def step(self, state: FlowState, mu: Array, dt: float,
-             force: tuple[Array, Array] | None = None) -> FlowState:
-        g, re = self.grid, self.reynolds
-        h = g.h
-        viscous = ViscousSolver(g, mu, re / dt)
-        fu, fv = force if force is not None else (0.0, 0.0)
+    def viscous_solver(self, mu: Array, dt: float) -> ViscousSolver:
+        return ViscousSolver(self.grid, mu, self.reynolds / dt)
+
+    def explicit_terms(self, state: FlowState, dt: float) -> tuple[Array, Array]:
+        """(Re/dt) u^n - Re (u^n . grad) u^n - grad p^n at the u and interior v faces."""
+        re, h = self.reynolds, self.grid.h
         grad_px = (state.p - np.roll(state.p, 1, axis=1)) / h
         grad_py = (state.p[1:] - state.p[:-1]) / h
         adv_u, adv_v = self._advection(state)
-        rhs_u = (re / dt) * state.u - re * adv_u - grad_px + fu
-        fv_in = fv[1:-1] if isinstance(fv, np.ndarray) else fv
-        rhs_v = (re / dt) * state.v[1:-1] - re * adv_v - grad_py + fv_in
-        top = self.wall_speed * g.height / 2
-        u_star, v_in = viscous.solve(rhs_u, rhs_v, -top, top, (state.u, state.v[1:-1]))
-        v_star = np.zeros_like(state.v)
+        return ((re / dt) * state.u - re * adv_u - grad_px,
+                (re / dt) * state.v[1:-1] - re * adv_v - grad_py)
+
+    def project(self, viscous: ViscousSolver, rhs_u: Array, rhs_v: Array, dt: float,
+                mu: Array, walls: bool = True, guess: tuple[Array, Array] | None = None
+                ) -> tuple[Array, Array, Array]:
+        """u* from the viscous step with the walls moving (or at rest), then projected:
+        (u^(n+1), v^(n+1) with its wall rows, the pressure increment)."""
+        g, re = self.grid, self.reynolds
+        h = g.h
+        top = self.wall_speed * g.height / 2 if walls else 0.0
+        if guess is None:
+            guess = (np.zeros((g.ny, g.nx)), np.zeros((g.ny - 1, g.nx)))
+        u_star, v_in = viscous.solve(rhs_u, rhs_v, -top, top, guess)
+        v_star = np.zeros((g.ny + 1, g.nx))
         v_star[1:-1] = v_in
-        dp = self._pressure.solve((re / dt) * divergence(g, u_star, v_star))
+        div = divergence(g, u_star, v_star)
+        dp = self._pressure.solve((re / dt) * div)
         u_new = u_star - (dt / re) * (dp - np.roll(dp, 1, axis=1)) / h
-        v_new = v_star.copy()
+        v_new = v_star
         v_new[1:-1] -= (dt / re) * (dp[1:] - dp[:-1]) / h
-        return FlowState(u_new, v_new, state.p + dp)
+        if self.rotational:
+            dp = dp - 2.0 * mu * div
+        return u_new, v_new, dp
+
+    def step(self, state: FlowState, mu: Array, dt: float,
+             force: tuple[Array, Array] | None = None) -> FlowState:
+        """u^(n+1) for a body force given at the u faces and the (interior) v faces."""
+        viscous = self.viscous_solver(mu, dt)
+        rhs_u, rhs_v = self.explicit_terms(state, dt)
+        if force is not None:
+            fu, fv = force
+            rhs_u = rhs_u + fu
+            rhs_v = rhs_v + (fv[1:-1] if fv.shape[0] == self.grid.ny + 1 else fv)
+        u, v, dp = self.project(viscous, rhs_u, rhs_v, dt, mu, True,
+                                (state.u, state.v[1:-1]))
+        return FlowState(u, v, state.p + dp)
 
     def _advection(self, state: FlowState) -> tuple[Array, Array]:
         """(u . grad) u at the u points and at the interior v points, centred differences."""

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 
 from .contour import zero_contour
 from .jet import Jet, NodeGrid, hermite
-from .reinit import ClosedCurve
+from .reinit import BAND_CELLS, ClosedCurve
 
 Array = NDArray[np.float64]
 
@@ -50,22 +50,41 @@ def _sin_xy(dx: Array, dy: Array, r: Array) -> Array:
 
 
 def extend(grid: NodeGrid, level_set: Jet, field: Jet) -> Jet:
-    """The field made constant along the normals of the zero set of ``level_set``."""
+    """The field made constant along the normals of the zero set of ``level_set``.
+
+    Nodes within :data:`.reinit.BAND_CELLS` cells of the interface take the value at their
+    closest point (with derivatives by centred differences); farther out, where the field
+    is never read, the value at the nearest sample of the interface and zero derivatives.
+    """
     curve = ClosedCurve(*zero_contour(grid, level_set, 4 * max(grid.nx, grid.ny)))
     x, y = grid.nodes()
     eps = 1e-3 * grid.h
+    q = np.stack([x.ravel(), y.ravel()], axis=-1)
+    d_sample, index = curve.tree.query(q)
+    near = d_sample < BAND_CELLS * grid.h
+    sample_values = hermite(grid, field, curve.samples[:, 0], curve.samples[:, 1])[0]
+    value = sample_values[index]
+    gx, gy, gxy = (np.zeros_like(value) for _ in range(3))
+    xs, ys = x.ravel()[near], y.ravel()[near]
 
-    def at_closest(qx: Array, qy: Array) -> tuple[Array, Array, Array]:
+    def at_closest(qx: Array, qy: Array) -> Array:
         p, _ = curve.closest(qx, qy)
-        value, gx, gy = hermite(grid, field, p[0], p[1])
-        return (value.reshape(qx.shape), gx.reshape(qx.shape), gy.reshape(qx.shape))
+        return hermite(grid, field, p[0], p[1])[0]
 
-    value = at_closest(x, y)[0]
+    value[near] = at_closest(xs, ys)
     # Derivatives of the extended field by centred differences (it is smooth off the
     # medial axis): the value at x +- eps is the field at the closest point of x +- eps.
-    east, west = at_closest(x + eps, y)[0], at_closest(x - eps, y)[0]
-    north, south = at_closest(x, y + eps)[0], at_closest(x, y - eps)[0]
-    ne, nw = at_closest(x + eps, y + eps)[0], at_closest(x - eps, y + eps)[0]
-    se, sw = at_closest(x + eps, y - eps)[0], at_closest(x - eps, y - eps)[0]
-    return Jet(value, (east - west) / (2 * eps), (north - south) / (2 * eps),
-               (ne - nw - se + sw) / (4 * eps * eps))
+    east, west = at_closest(xs + eps, ys), at_closest(xs - eps, ys)
+    north, south = at_closest(xs, ys + eps), at_closest(xs, ys - eps)
+    ne, nw = at_closest(xs + eps, ys + eps), at_closest(xs - eps, ys + eps)
+    se, sw = at_closest(xs + eps, ys - eps), at_closest(xs - eps, ys - eps)
+    # The closest point jumps across the medial axis, where these differences are of order
+    # 1/eps. The labels are bounded by 1, so slopes beyond 2/h (4/h^2 for the cross
+    # derivative) are not resolved anyway: bounding them keeps the Hermite interpolant
+    # next to such nodes within O(1) of the values, and leaves the interface untouched.
+    bound = 2.0 / grid.h
+    gx[near] = np.clip((east - west) / (2 * eps), -bound, bound)
+    gy[near] = np.clip((north - south) / (2 * eps), -bound, bound)
+    gxy[near] = np.clip((ne - nw - se + sw) / (4 * eps * eps), -2 * bound / grid.h,
+                        2 * bound / grid.h)
+    return Jet(*(a.reshape(x.shape) for a in (value, gx, gy, gxy)))

@@ -30,29 +30,44 @@ Array = NDArray[np.float64]
 
 
 class ClosedCurve:
-    """The trigonometric interpolant of equispaced samples of a closed curve."""
+    """The trigonometric interpolant of N (even) equispaced samples of a closed curve."""
 
     def __init__(self, x: Array, y: Array) -> None:
         n = x.size
-        coef = np.fft.fft(np.stack([x, y]), axis=-1) / n
-        k = np.fft.fftfreq(n, d=1.0 / n)
-        coef[:, n // 2] *= 0.5  # split the Nyquist mode so that the interpolant is real
-        self.k = np.append(k, n // 2)
-        self.coef = np.append(coef, coef[:, n // 2:n // 2 + 1], axis=-1)
+        if n % 2:
+            raise ValueError("a ClosedCurve needs an even number of samples")
+        coef = np.fft.rfft(np.stack([x, y]), axis=-1) / n  # k = 0 .. N/2
+        weight = np.full(n // 2 + 1, 2.0)
+        weight[0] = weight[-1] = 1.0  # the real interpolant: Re sum_k w_k c_k e^(ik alpha)
+        k = np.arange(n // 2 + 1)
+        c = coef * weight
+        self._coef = np.concatenate([c, c * 1j * k, -c * k * k]).T  # (N/2 + 1, 6)
         self.samples = np.stack([x, y], axis=-1)
         self.tree = cKDTree(self.samples)
 
     def evaluate(self, alpha: Array) -> tuple[Array, Array, Array]:
-        """X, X', X'' at the parameters alpha, each (2, m)."""
-        e = np.exp(1j * np.outer(self.k, alpha))
-        ik = 1j * self.k
-        stacked = np.concatenate([self.coef, self.coef * ik, self.coef * ik * ik]) @ e
-        return np.real(stacked[:2]), np.real(stacked[2:4]), np.real(stacked[4:])
+        """X, X', X'' at the parameters alpha, each (2, m).
+
+        The powers e^(ik alpha) are built by a cumulative product (rounding grows like
+        k eps, below 1e-13 for the sizes used), several times cheaper than k exponentials.
+        """
+        powers = np.empty((alpha.size, self._coef.shape[0]), dtype=np.complex128)
+        powers[:, 0] = 1.0
+        powers[:, 1:] = np.exp(1j * alpha)[:, None]
+        np.cumprod(powers, axis=1, out=powers)
+        out = np.real(powers @ self._coef).T
+        return out[:2], out[2:4], out[4:]
 
     def closest(self, qx: Array, qy: Array, iterations: int = 8) -> tuple[Array, Array]:
         """Closest points (2, m) on the curve and the unit outward normals there (2, m)."""
+        _, p, normal = self.project(qx, qy, iterations)
+        return p, normal
+
+    def project(self, qx: Array, qy: Array, iterations: int = 8
+                ) -> tuple[Array, Array, Array]:
+        """Parameters alpha (m,) of the closest points, the points (2, m) and the normals."""
         n = self.samples.shape[0]
-        q = np.stack([qx.ravel(), qy.ravel()])
+        q = np.stack([np.ravel(qx), np.ravel(qy)])
         _, index = self.tree.query(q.T)
         alpha = 2 * np.pi * index / n
         for _ in range(iterations):
@@ -60,25 +75,64 @@ class ClosedCurve:
             r = p - q
             g = np.sum(r * dp, axis=0)
             slope = np.sum(dp * dp, axis=0) + np.sum(r * ddp, axis=0)
-            step = np.where(slope > 0, g / np.where(slope > 0, slope, 1.0), 0.0)
-            alpha = alpha - np.clip(step, -2 * np.pi / n, 2 * np.pi / n)
+            step = np.clip(np.where(slope > 0, g / np.where(slope > 0, slope, 1.0), 0.0),
+                           -2 * np.pi / n, 2 * np.pi / n)
+            alpha = alpha - step
+            if np.max(np.abs(step), initial=0.0) < 1e-14:
+                break
         p, dp, _ = self.evaluate(alpha)
         speed = np.hypot(dp[0], dp[1])
         normal = np.stack([dp[1], -dp[0]]) / speed  # outward for a counter-clockwise curve
-        return p, normal
+        return np.mod(alpha, 2 * np.pi), p, normal
+
+
+#: Nodes farther than this many cells from the interface get the distance to the nearest
+#: sample of the curve (value and direction only): the Hermite interpolant is used near the
+#: interface alone, where the cells' corners are within sqrt(2) h of it.
+BAND_CELLS = 6.0
+
+
+def distance_jet(grid: NodeGrid, curve: ClosedCurve, sign: Array | None = None) -> Jet:
+    """The jet of the signed distance to a curve (negative inside).
+
+    ``sign`` (+-1 at the nodes) is the side of each node; by default it is taken from the
+    outward normal at the closest point. Within :data:`BAND_CELLS` cells of the curve the
+    closest point is found by Newton's method (module docstring); farther out the nearest
+    sample of the curve stands for it, with phi_xy = 0. On the medial axis the closest point
+    jumps, and the centred differences of the gradient there would give a cross derivative
+    of order 1/eps: it is bounded by 4/h (the distance's gradient has unit length), which
+    keeps the Hermite interpolant between such nodes within O(h) of their values.
+    """
+    x, y = grid.nodes()
+    eps = 1e-3 * grid.h
+    q = np.stack([x.ravel(), y.ravel()], axis=-1)
+    d_sample, index = curve.tree.query(q)
+    n = curve.samples.shape[0]
+    _, dp, _ = curve.evaluate(2 * np.pi * np.arange(n) / n)
+    rel = q - curve.samples[index]
+    side = np.sign(rel[:, 0] * dp[1, index] - rel[:, 1] * dp[0, index])
+    side = np.where(side < 0, -1.0, 1.0) if sign is None else sign.ravel()
+    near = d_sample < BAND_CELLS * grid.h
+    d_far = np.maximum(d_sample, 1e-300)
+    phi = side * d_sample
+    phi_x, phi_y = side * rel[:, 0] / d_far, side * rel[:, 1] / d_far
+    phi_xy = np.zeros_like(phi)
+    side_near = side[near]
+
+    def distance_gradient(qx: Array, qy: Array) -> tuple[Array, Array, Array]:
+        p, normal = curve.closest(qx, qy)
+        d = side_near * np.hypot(qx - p[0], qy - p[1])
+        return d, normal[0], normal[1]
+
+    jet = jet_of(distance_gradient, x.ravel()[near], y.ravel()[near], eps)
+    bound = 4.0 / grid.h
+    phi[near], phi_x[near], phi_y[near] = jet.phi, jet.phi_x, jet.phi_y
+    phi_xy[near] = np.clip(jet.phi_xy, -bound, bound)
+    return Jet(*(a.reshape(x.shape) for a in (phi, phi_x, phi_y, phi_xy)))
 
 
 def reinitialise(grid: NodeGrid, jet: Jet, contour_points: int | None = None) -> Jet:
     """The jet of the signed distance to the current zero set (module docstring)."""
     n = contour_points or 4 * max(grid.nx, grid.ny)
     curve = ClosedCurve(*zero_contour(grid, jet, n))
-    x, y = grid.nodes()
-    sign = np.where(jet.phi < 0, -1.0, 1.0)
-    eps = 1e-3 * grid.h
-
-    def distance_gradient(qx: Array, qy: Array) -> tuple[Array, Array, Array]:
-        p, normal = curve.closest(qx, qy)
-        d = np.hypot(qx.ravel() - p[0], qy.ravel() - p[1]).reshape(qx.shape)
-        return sign * d, normal[0].reshape(qx.shape), normal[1].reshape(qx.shape)
-
-    return jet_of(distance_gradient, x, y, eps)
+    return distance_jet(grid, curve, np.where(jet.phi < 0, -1.0, 1.0))

@@ -1,0 +1,291 @@
+"""Run the Eulerian level-set engine (``engine = "levelset"``).
+
+A step from t_n to t_n + dt:
+
+1. the membrane is the zero contour of the level-set jet, sampled at N points equally
+   spaced in arclength (:func:`.contour.zero_contour`); their material labels theta0 come
+   from the label jets (cos theta0, sin theta0), so b and a H~ take exactly the
+   boundary-integral engine's functional form;
+2. area correction: the level set is shifted by (A - A0)/L so that the enclosed area is
+   the initial one (the transport conserves it only to its truncation error); the shift
+   per step is recorded in the output (``area_correction``);
+3. the viscosity is lambda inside and 1 outside, joined by a smoothed Heaviside of width
+   2 eps over the band |phi| < eps (eps = 2 h);
+4. :func:`.coupling.coupled_step` solves the flow, the new membrane positions and the
+   tension together (bending implicit, inextensibility a Lagrange multiplier);
+5. the level set and the label jets are advected by the new velocity field
+   (:func:`.jet.advect`, semi-Lagrangian and third order in space); every
+   ``levelset.reinit_every`` steps the level set is reset to the signed distance
+   (:func:`.reinit.reinitialise`) and the labels are extended along normals
+   (:func:`.material.extend`).
+
+The scheme is first order in time (SBDF1). A monitor checks the area before correction and
+the length against their initial values, the finiteness of the state and the convergence of
+the coupled solve; a failure stops the run with ``failed: <reason>`` and keeps what was
+computed. The whole state is checkpointed atomically every ``numerics.checkpoint_every``
+steps; a killed run resumes from it and ends bitwise as an uninterrupted one.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from functools import partial
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import xarray as xr
+from numpy.typing import NDArray
+from threadpoolctl import threadpool_limits
+
+from ...config import Config
+from ...errors import DegenerateShapeError
+from ...geometry import Curve, interpolate_periodic, resample_equal_arclength
+from ..bim.initial import initial_points
+from ..bim.run import material_fields, trajectory
+from .contour import zero_contour
+from .coupling import coupled_step
+from .fluid import FlowSolver, FlowState, Grid, velocity_at
+from .jet import Jet, NodeGrid, advect, hermite
+from .material import extend, label_jets
+from .reinit import ClosedCurve, distance_jet, reinitialise
+from .surface_force import DELTA_HALF_WIDTH
+
+Array = NDArray[np.float64]
+Progress = Callable[[float], None]
+
+_JETS = ("phi", "cos", "sin")
+
+
+def smoothed_heaviside(phi: Array, eps: float) -> Array:
+    """0 for phi < -eps, 1 for phi > eps, (1 + phi/eps + sin(pi phi/eps)/pi)/2 between."""
+    mid = 0.5 * (1.0 + phi / eps + np.sin(np.pi * phi / eps) / np.pi)
+    return np.where(phi < -eps, 0.0, np.where(phi > eps, 1.0, mid))
+
+
+@dataclass
+class _Frames:
+    time: list[float] = field(default_factory=list)
+    positions: list[Array] = field(default_factory=list)
+    tension: list[Array] = field(default_factory=list)
+    labels: list[Array] = field(default_factory=list)
+    correction: list[float] = field(default_factory=list)  # area correction, per frame
+    field_time: list[float] = field(default_factory=list)
+    phi: list[Array] = field(default_factory=list)
+    u: list[Array] = field(default_factory=list)
+    v: list[Array] = field(default_factory=list)
+
+
+@dataclass
+class _State:
+    jets: dict[str, Jet]
+    flow: FlowState
+    multiplier: Array
+    tension: Array  # of the last step (NaN before the first)
+    step: int = 0
+    status: str = "complete"
+    correction: float = 0.0  # area added by the corrections since the last frame
+    frames: _Frames = field(default_factory=_Frames)
+
+    def save(self, path: Path) -> None:
+        """Write atomically (temporary file, fsync, rename)."""
+        arrays: dict[str, Any] = {}
+        for name, jet in self.jets.items():
+            for part in ("phi", "phi_x", "phi_y", "phi_xy"):
+                arrays[f"jet_{name}_{part}"] = getattr(jet, part)
+        f = self.frames
+        for name in ("time", "correction", "field_time"):
+            arrays[f"frames_{name}"] = np.array(getattr(f, name))
+        for name in ("positions", "tension", "labels", "phi", "u", "v"):
+            values = getattr(f, name)
+            arrays[f"frames_{name}"] = np.stack(values) if values else np.zeros((0,))
+        tmp = path.with_name(path.name + ".tmp")
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p,
+                     multiplier=self.multiplier, tension=self.tension, step=self.step,
+                     status=self.status,
+                     correction=self.correction)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+
+    @classmethod
+    def load(cls, path: Path, grid: Grid, n: int) -> _State:
+        with np.load(path) as d:
+            if d["u"].shape != (grid.ny, grid.nx) or d["multiplier"].shape != (n,):
+                raise ValueError(f"checkpoint {path} does not match this configuration")
+            jets = {name: Jet(*(d[f"jet_{name}_{part}"].copy()
+                                for part in ("phi", "phi_x", "phi_y", "phi_xy")))
+                    for name in _JETS}
+            frames = _Frames(*(list(d[f"frames_{name}"]) for name in (
+                "time", "positions", "tension", "labels", "correction", "field_time", "phi",
+                "u", "v")))
+            frames.time = [float(t) for t in frames.time]
+            frames.correction = [float(c) for c in frames.correction]
+            frames.field_time = [float(t) for t in frames.field_time]
+            return cls(jets, FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy()),
+                       d["multiplier"].copy(), d["tension"].copy(), int(d["step"]),
+                       str(d["status"]),
+                       float(d["correction"]), frames)
+
+
+@dataclass(frozen=True)
+class _Setup:
+    grid: Grid
+    nodes: NodeGrid
+    flow: FlowSolver
+    n: int
+    area0: float
+    length0: float
+
+
+def _setup(config: Config) -> tuple[_Setup, dict[str, Jet]]:
+    ls = config.levelset
+    width, height = ls.box
+    grid = Grid(ls.cells, ls.cells_y, width)
+    nodes = NodeGrid(ls.cells, ls.cells_y, width, -height / 2)
+    wall = 1.0 if config.physics.flow == "shear" else 0.0
+    flow = FlowSolver(grid, ls.reynolds, wall_speed=wall)
+    x, y, _ = initial_points(config, 512)
+    x = x + width / 2  # the centroid at (width/2, 0) + initial.center
+    centre = (width / 2 + config.initial.center[0], config.initial.center[1])
+    alpha = resample_equal_arclength(Curve.from_points(x, y), 512)
+    curve = ClosedCurve(interpolate_periodic(x, alpha), interpolate_periodic(y, alpha))
+    fine = Curve.from_points(x, y)
+    cos, sin = label_jets(nodes, centre)
+    jets = {"phi": distance_jet(nodes, curve), "cos": cos, "sin": sin}
+    return _Setup(grid, nodes, flow, ls.membrane_points, float(fine.area),
+                  float(fine.length)), jets
+
+
+def _centres_velocity(flow: FlowState) -> tuple[Array, Array]:
+    """u and v averaged to the cell centres (output only)."""
+    return 0.5 * (flow.u + np.roll(flow.u, -1, axis=1)), 0.5 * (flow.v[1:] + flow.v[:-1])
+
+
+def run_levelset(config: Config, progress: Progress | None = None,
+                 checkpoint: Path | None = None, resume: bool = False) -> xr.Dataset:
+    """Simulate one vesicle with the level-set engine; return its Trajectory."""
+    with threadpool_limits(1):
+        return _run(config, progress, checkpoint, resume)
+
+
+def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
+         resume: bool) -> xr.Dataset:
+    setup, jets0 = _setup(config)
+    grid, nodes, flow, n = setup.grid, setup.nodes, setup.flow, setup.n
+    num, ls, phys = config.numerics, config.levelset, config.physics
+    dt = num.dt
+    n_steps = round(num.t_end / dt)
+    eps = DELTA_HALF_WIDTH * grid.h
+    xc, yc = grid.centres
+    lam = phys.viscosity_ratio
+    if resume and checkpoint is not None and checkpoint.is_file():
+        state = _State.load(checkpoint, grid, n)
+    else:
+        state = _State(jets0, flow.rest(), np.zeros(n), np.full(n, np.nan))
+    frames = state.frames
+
+    def membrane() -> tuple[Array, Array, Array, float]:
+        """Points, labels and the area error before correction, with the correction made."""
+        phi = state.jets["phi"]
+        x, y = zero_contour(nodes, phi, n)
+        curve = Curve.from_points(x, y)
+        area, length = float(curve.area), float(curve.length)
+        shift = (area - setup.area0) / length
+        nx, ny = curve.normal
+        x, y = x - shift * nx, y - shift * ny  # phi -> phi + shift moves the zero set inward
+        state.jets["phi"] = Jet(phi.phi + shift, phi.phi_x, phi.phi_y, phi.phi_xy)
+        state.correction -= shift * length
+        c = hermite(nodes, state.jets["cos"], x, y)[0]
+        s = hermite(nodes, state.jets["sin"], x, y)[0]
+        return x, y, np.arctan2(s, c), area / setup.area0 - 1.0
+
+    def save_frame(t: float, x: Array, y: Array, labels: Array, sigma: Array) -> None:
+        frames.time.append(t)
+        frames.positions.append(np.concatenate([x, y]))
+        frames.tension.append(sigma.copy())
+        frames.labels.append(labels.copy())
+        frames.correction.append(state.correction)
+        state.correction = 0.0
+
+    def save_fields(t: float) -> None:
+        uc, vc = _centres_velocity(state.flow)
+        frames.field_time.append(t)
+        frames.phi.append(state.jets["phi"].phi.copy())
+        frames.u.append(uc)
+        frames.v.append(vc)
+
+    while state.status == "complete":
+        t = state.step * dt
+        try:
+            x, y, labels, area_err = membrane()
+        except DegenerateShapeError as err:
+            state.status = f"failed: {err} at t = {t:.6g}"
+            break
+        curve = Curve.from_points(x, y)
+        length_err = float(curve.length) / setup.length0 - 1.0
+        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
+            state.status = f"failed: non-finite membrane at t = {t:.6g}"
+        elif abs(area_err) > num.area_tol:
+            state.status = (f"failed: area error {abs(area_err):.3g} exceeds numerics.area_tol "
+                            f"at t = {t:.6g}")
+        elif abs(length_err) > num.length_tol:
+            state.status = (f"failed: length error {abs(length_err):.3g} exceeds "
+                            f"numerics.length_tol at t = {t:.6g}")
+        if state.status != "complete":
+            break
+        if state.step % config.output.save_every == 0 or state.step == n_steps:
+            save_frame(t, x, y, labels, state.tension)
+        if ls.fields_every and state.step % ls.fields_every == 0:
+            save_fields(t)
+        if state.step == n_steps:
+            break
+        b, h = material_fields([config], labels[None], curve.speed[None])
+        mu = lam + (1.0 - lam) * smoothed_heaviside(hermite(nodes, state.jets["phi"], xc,
+                                                            yc)[0], eps)
+        result = coupled_step(flow, state.flow, mu, x, y, b[0], h[0], phys.capillary, lam,
+                              setup.length0, dt, state.multiplier, ls.linear_tol)
+        if not result.converged:
+            state.status = (f"failed: the coupled solve did not reach levelset.linear_tol at "
+                            f"t = {t:.6g}")
+            break
+        state.flow, state.multiplier, state.tension = (result.flow, result.multiplier,
+                                                       result.tension)
+
+        velocity = partial(velocity_at, grid, result.flow, wall_speed=flow.wall_speed)
+        state.jets = {name: advect(nodes, jet, velocity, dt) for name, jet in state.jets.items()}
+        state.step += 1
+        if state.step % ls.reinit_every == 0:
+            state.jets["phi"] = reinitialise(nodes, state.jets["phi"])
+            for name in ("cos", "sin"):
+                state.jets[name] = extend(nodes, state.jets["phi"], state.jets[name])
+        if checkpoint is not None and state.step % num.checkpoint_every == 0:
+            state.save(checkpoint)
+        if progress is not None:
+            progress(state.step / n_steps)
+    if progress is not None:
+        progress(1.0)
+    return _trajectory(config, setup, frames, state.status)
+
+
+def _trajectory(config: Config, setup: _Setup, frames: _Frames, status: str) -> xr.Dataset:
+    ds = trajectory(config, frames.time, frames.positions, frames.tension, frames.labels,
+                    status, engine="levelset")
+    ds["area_correction"] = ("time", np.array(frames.correction))
+    ds["area_correction"].attrs["long_name"] = (
+        "area added by the global area correction since the previous frame")
+    ds.attrs["scheme"] = "SBDF1"
+    ds.attrs["grid"] = f"{setup.grid.nx} x {setup.grid.ny}, h = {setup.grid.h:.6g}"
+    if frames.field_time:
+        g = setup.grid
+        xn, yn = setup.nodes.nodes()
+        ds = ds.assign_coords(field_time=np.array(frames.field_time),
+                              node_x=xn[0], node_y=yn[:, 0],
+                              cell_x=g.centres[0][0], cell_y=g.centres[1][:, 0])
+        ds["level_set"] = (("field_time", "node_y", "node_x"), np.stack(frames.phi))
+        ds["velocity_x"] = (("field_time", "cell_y", "cell_x"), np.stack(frames.u))
+        ds["velocity_y"] = (("field_time", "cell_y", "cell_x"), np.stack(frames.v))
+    return ds

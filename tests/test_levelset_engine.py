@@ -1,0 +1,162 @@
+"""The level-set engine as a whole: the surface force, the coupled step, and runs checked
+against the boundary-integral engine (docs/levelset.md has the larger grids)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from mcvesicle.config import parse_config
+from mcvesicle.engines.bim.run import run_bim
+from mcvesicle.engines.levelset.contour import zero_contour
+from mcvesicle.engines.levelset.coupling import coupled_step
+from mcvesicle.engines.levelset.fluid import FlowSolver, Grid
+from mcvesicle.engines.levelset.jet import NodeGrid
+from mcvesicle.engines.levelset.reinit import ClosedCurve, distance_jet
+from mcvesicle.engines.levelset.run import run_levelset
+from mcvesicle.engines.levelset.surface_force import SurfaceForce
+from mcvesicle.errors import ConfigError
+from mcvesicle.geometry import Curve
+from mcvesicle.membrane import bending_energy
+
+
+def levelset(physics: dict, numerics: dict | None = None, **tables: dict):
+    data = {"engine": "levelset", "physics": {"capillary": 10.0, **physics},
+            "initial": {"kind": "ellipse"}, "numerics": numerics or {}, **tables}
+    return parse_config(data)
+
+
+def circle_points(grid: Grid, n: int, radius: float = 1.0):
+    t = 2 * np.pi * np.arange(n) / n
+    return grid.width / 2 + radius * np.cos(t), radius * np.sin(t)
+
+
+def test_surface_force_reads_back_with_its_adjoint_at_second_order():
+    """<spread F, u>_grid = <F, read u>_membrane exactly; reading a smooth field is second
+    order (the band average's O(eps^2)); the spread force integrates to the membrane's."""
+    errors = []
+    for cells in (32, 64, 128):
+        grid = Grid(cells, cells, 8.0)
+        n = max(16, 2 * round(np.pi / (2 * grid.h)))
+        x, y = circle_points(grid, n)
+        force = SurfaceForce.on(grid, x, y)
+        xu, yu = grid.u_points
+        xv, yv = grid.v_points
+        u, v = np.sin(xu) + yu**2, (np.cos(yv) * xv)[1:-1]
+        ux, uy = force.read(u, v)
+        errors.append(max(np.max(np.abs(ux - (np.sin(x) + y**2))),
+                          np.max(np.abs(uy - np.cos(y) * x))))
+        rng = np.random.default_rng(cells)
+        fx, fy = rng.standard_normal(n), rng.standard_normal(n)
+        gu, gv = force.spread(fx, fy)
+        grid_side = grid.h**2 * (np.sum(gu * u) + np.sum(gv * v))
+        membrane_side = force.spacing * (np.dot(fx, ux) + np.dot(fy, uy))
+        assert abs(grid_side - membrane_side) < 1e-12 * abs(membrane_side)
+        total = grid.h**2 * np.sum(force.spread(np.ones(n), np.ones(n))[1])
+        assert abs(total / (2 * np.pi) - 1) < 0.01  # the delta's quadrature on a curve
+    orders = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(orders > 1.5), (errors, orders)
+
+
+def test_circle_at_rest_has_spurious_velocities_falling_with_the_grid():
+    """An exact circle at rest with uniform bending (Ca = 1): the flow it drives is spurious.
+    A start-up transient (the pressure builds up by the rotational projection, by a factor
+    of about 0.45 a step) leaves, after eight steps, a maximum that falls faster than h^2
+    (measured 2.7e-2, 4.3e-3, 4.3e-4 at 32^2, 64^2, 128^2)."""
+    peaks = []
+    for cells in (32, 64, 128):
+        grid = Grid(cells, cells, 8.0)
+        nodes = NodeGrid(cells, cells, 8.0, -4.0)
+        n = max(16, 2 * round(np.pi / (2 * grid.h)))
+        jet = distance_jet(nodes, ClosedCurve(*circle_points(grid, 512)))
+        flow = FlowSolver(grid, 1e-3, wall_speed=0.0)
+        state, sigma = flow.rest(), None
+        for _ in range(8):
+            x, y = zero_contour(nodes, jet, n)
+            result = coupled_step(flow, state, np.ones((cells, cells)), x, y, np.ones(n),
+                                  np.zeros(n), 1.0, 1.0, 2 * np.pi, 0.02, sigma)
+            assert result.converged
+            state, sigma = result.flow, result.multiplier
+        peaks.append(max(np.abs(state.u).max(), np.abs(state.v).max()))
+    assert peaks[0] > peaks[1] > peaks[2]
+    assert np.log2(peaks[0] / peaks[2]) / 2 > 2.5, peaks
+    assert peaks[2] < 1e-3
+
+
+def test_relaxation_at_rest_never_increases_the_bending_energy():
+    """An ellipse of reduced area 0.8 between walls at rest relaxes: its bending energy
+    never increases by more than the precision of the contour it is computed from (1e-6
+    relative; one frame near equilibrium rises by 6e-7 while the energy falls by 12 %), and
+    area and length drift little."""
+    cfg = levelset({"reduced_area": 0.8, "flow": "none", "capillary": 1.0},
+                   {"t_end": 1.0, "dt": 0.05})
+    ds = run_levelset(cfg)
+    assert ds.attrs["status"] == "complete"
+    curve = Curve.from_points(ds["x"].values, ds["y"].values)
+    energy = bending_energy(curve, ds["bending"].values, ds["spontaneous_curvature"].values)
+    assert np.all(np.diff(energy) < 1e-6 * energy[0]), np.diff(energy)
+    assert energy[-1] < 0.97 * energy[0]
+    area0 = float(ds["area"][0])
+    drift = np.sum(np.abs(ds["area_correction"].values)) / area0
+    assert drift < 1e-3  # what the transport lost, before the correction put it back
+    assert np.max(np.abs(ds["length"].values / ds["length"].values[0] - 1)) < 1e-3
+
+
+def test_tank_treading_agrees_with_the_boundary_integral_engine():
+    """R_A = 0.9, lambda = 1, Ca = 10: the steady inclination angle and deformation at 64^2
+    in an 8 x 8 box against the boundary-integral engine (measured: 0.0042 rad and 4e-4;
+    the difference falls with the grid and the confinement, docs/levelset.md)."""
+    cfg = levelset({"reduced_area": 0.9}, {"t_end": 4.0, "dt": 0.02},
+                   levelset={"cells": 64, "fields_every": 100}, output={"save_every": 10})
+    ds = run_levelset(cfg)
+    ref = run_bim(parse_config({"engine": "bim", "physics": {"reduced_area": 0.9,
+                                                              "capillary": 10.0},
+                                "initial": {"kind": "ellipse"},
+                                "numerics": {"t_end": 4.0, "dt": 0.01}}))
+    assert ds.attrs["status"] == "complete" and ds.attrs["engine"] == "levelset"
+    angle, ref_angle = float(ds["inclination_angle"][-1]), float(ref["inclination_angle"][-1])
+    assert abs(angle - ref_angle) < 0.01, (angle, ref_angle)
+    assert abs(float(ds["deformation"][-1]) - float(ref["deformation"][-1])) < 2e-3
+    # the membrane tank-treads: its marked material point turns the right way
+    assert float(ds["material_phase"][-1]) < float(ds["material_phase"][0]) - 0.5
+    assert ds["level_set"].shape == (3, 65, 64) and ds["velocity_x"].shape == (3, 64, 64)
+    assert np.isnan(ds["tension"].values[0]).all() and np.isfinite(ds["tension"].values[1:]).all()
+
+
+def test_checkpoint_resume_is_bitwise(tmp_path):
+    cfg = levelset({"reduced_area": 0.9}, {"t_end": 0.3, "dt": 0.02, "checkpoint_every": 4},
+                   membrane={"bending": [{"mode": 2, "amplitude": 0.2}]},
+                   levelset={"reinit_every": 3})
+    reference = run_levelset(cfg)
+    ckpt = tmp_path / "run.ckpt"
+
+    class Killed(Exception):
+        pass
+
+    def kill(fraction: float) -> None:
+        if fraction > 0.6:
+            raise Killed
+
+    with pytest.raises(Killed):
+        run_levelset(cfg, progress=kill, checkpoint=ckpt)
+    assert ckpt.is_file()
+    resumed = run_levelset(cfg, checkpoint=ckpt, resume=True)
+    for name in ("x", "y", "tension", "inclination_angle", "area_correction"):
+        assert np.array_equal(resumed[name].values, reference[name].values, equal_nan=True)
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"numerics": {"points": 128}}, "numerics.points"),
+    ({"physics": {"reduced_area": 0.9, "capillary": 1.0, "flow": "extensional"}},
+     "physics.flow"),
+    ({"levelset": {"box": [2.0, 8.0]}}, "levelset.box"),
+    ({"levelset": {"box": [8.0, 5.1], "cells": 64}}, "levelset: box height"),
+    ({"initial": {"center": [0.0, 3.0]}}, "initial.center"),
+    ({"membrane": {"bending": [{"mode": 20, "amplitude": 0.1}]}}, "levelset.cells"),
+])
+def test_bad_levelset_configurations_are_refused(change, message):
+    data = {"engine": "levelset", "physics": {"reduced_area": 0.9, "capillary": 1.0}}
+    for table, values in change.items():
+        data[table] = {**data.get(table, {}), **values}
+    with pytest.raises(ConfigError, match=message):
+        parse_config(data)
