@@ -120,6 +120,32 @@ def bim_rows() -> list[Row]:
     return rows
 
 
+def levelset_rows() -> list[Row]:
+    """Time per step of the level-set engine at 64^2, 128^2 and 256^2 (R_A 0.9 in shear,
+    box 8 x 8, dt 0.02), from progress marks after the first step (start-up excluded)."""
+    from .config import parse_config
+    from .engines.levelset.run import run_levelset
+
+    rows = []
+    for cells, steps in ((64, 21), (128, 11), (256, 6)):
+        cfg = parse_config({
+            "engine": "levelset", "physics": {"reduced_area": 0.9, "capillary": 10.0},
+            "initial": {"kind": "ellipse"}, "numerics": {"dt": 0.02, "t_end": 0.02 * steps},
+            "levelset": {"cells": cells}, "output": {"save_every": steps}})
+        marks: list[tuple[float, float]] = []
+
+        def mark(fraction: float, marks: list[tuple[float, float]] = marks) -> None:
+            marks.append((fraction, time.perf_counter()))
+
+        run_levelset(cfg, progress=mark)
+        (f0, t0), (f1, t1) = marks[0], marks[-2]  # the last mark is the final report
+        per_step = (t1 - t0) / ((f1 - f0) * steps)
+        rows.append((f"levelset, time per step, {cells}^2 (N {cfg.levelset.membrane_points})",
+                     f"{per_step:.3f} s",
+                     f"a strain-20 run (1000 steps): about {1000 * per_step / 60:.0f} min"))
+    return rows
+
+
 def _cpu() -> str:
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as fh:
@@ -131,7 +157,7 @@ def _cpu() -> str:
     return platform.processor() or "unknown cpu"
 
 
-def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim")) -> str:
+def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim", "levelset")) -> str:
     """All benchmarks as a Markdown table headed by the machine description."""
     with threadpool_limits(1):
         rows = []
@@ -139,6 +165,8 @@ def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim")) -> str:
             rows += theory_rows()
         if "bim" in engines:
             rows += bim_rows()
+        if "levelset" in engines:
+            rows += levelset_rows()
     lines = [
         f"machine: {platform.machine()}, {_cpu()}, {os.cpu_count()} cores, "
         f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "

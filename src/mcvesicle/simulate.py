@@ -12,6 +12,9 @@ from .errors import McvesicleError
 
 Progress = Callable[[float], None]
 
+#: Engines whose runs write checkpoints and can resume from them.
+CHECKPOINTED_ENGINES = ("bim", "levelset")
+
 
 class EngineUnavailable(McvesicleError):
     """The configured engine is not part of this version."""

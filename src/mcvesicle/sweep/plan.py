@@ -18,6 +18,7 @@ from typing import Any
 from ..config import Config
 from ..engines.bim.run import SHARED_NUMERICS
 from ..io import is_complete
+from ..simulate import CHECKPOINTED_ENGINES
 from .spec import SweepSpec
 from .store import run_id, run_path
 from .tasks import Task
@@ -79,11 +80,11 @@ def make_tasks(plan: Plan, out_dir: str | os.PathLike[str], batch: int = 1) -> l
     chunks.sort(key=lambda c: order[c[0]])  # in grid order of their first members
     tasks = []
     for ids in chunks:
-        bim = plan.runs[ids[0]].engine == "bim"
+        resumable = plan.runs[ids[0]].engine in CHECKPOINTED_ENGINES
         if len(ids) > 1:
             ckpt: Path | None = _batch_checkpoint(root, ids)
         else:
-            ckpt = run_path(root, ids[0]).with_suffix(".ckpt") if bim else None
+            ckpt = run_path(root, ids[0]).with_suffix(".ckpt") if resumable else None
         tasks.append(Task(
             tomls=tuple(plan.runs[rid].to_toml() for rid in ids),
             paths=tuple(str(run_path(root, rid)) for rid in ids),

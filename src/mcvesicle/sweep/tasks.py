@@ -28,7 +28,7 @@ __all__ = ["Task", "one_line", "run_task"]
 class Task:
     """Runs to advance together: their canonical TOML, output files and a checkpoint.
 
-    ``checkpoint`` (boundary-integral runs only) lets a re-executed task resume where the
+    ``checkpoint`` (boundary-integral and level-set runs) lets a re-executed task resume where the
     killed one stopped; it is deleted once the runs are stored.
     """
 
@@ -45,9 +45,9 @@ def one_line(exc: BaseException) -> str:
 
 def _simulate(configs: Sequence[Config], checkpoint: Path | None) -> list[xr.Dataset]:
     if len(configs) == 1:
-        from ..simulate import run
+        from ..simulate import CHECKPOINTED_ENGINES, run
 
-        ckpt = checkpoint if configs[0].engine == "bim" else None
+        ckpt = checkpoint if configs[0].engine in CHECKPOINTED_ENGINES else None
         return [run(configs[0], checkpoint=ckpt, resume=ckpt is not None)]
     from ..engines.bim.run import run_bim_ensemble
 

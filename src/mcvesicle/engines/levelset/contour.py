@@ -35,7 +35,9 @@ def zero_contour(grid: NodeGrid, jet: Jet, n_points: int, arclength: bool = True
     ex, ey = np.cos(theta), np.sin(theta)
     # Bracket the first sign change along each ray.
     reach = 0.5 * min(grid.width, grid.ny * grid.h)
-    radii = np.linspace(0.0, reach, 8 * max(grid.nx, grid.ny) + 1)[:, None]
+    # Radial samples a quarter cell apart: the interface crosses each ray once, and no two
+    # crossings of a resolved interface are closer than a cell.
+    radii = np.linspace(0.0, reach, 2 * max(grid.nx, grid.ny) + 1)[:, None]
     values = hermite(grid, jet, cx + radii * ex, cy + radii * ey)[0]
     change = (values[:-1] < 0) & (values[1:] >= 0)
     if not np.all(change.any(axis=0)):

@@ -33,8 +33,10 @@ import numpy as np
 import pyamg
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.fft import dct, dst, fft, idct, idst, ifft
+from scipy.fft import dct, dst, fft, idct, idst, ifft, irfft, rfft
 from scipy.sparse.linalg import LinearOperator, cg
+
+from .kernels import bilinear_points
 
 Array = NDArray[np.float64]
 
@@ -139,18 +141,21 @@ class LaplacianPreconditioner:
         kx = 2.0 * (1.0 - np.cos(2 * np.pi * np.arange(nx) / nx)) / h**2
         ky_u = 2.0 * (1.0 - np.cos(np.pi * np.arange(1, ny + 1) / ny)) / h**2
         ky_v = 2.0 * (1.0 - np.cos(np.pi * np.arange(1, ny) / ny)) / h**2
+        kx = kx[: nx // 2 + 1]  # real transforms in x: the half spectrum
         self._inv_u = 1.0 / (mass + mu_bar * (ky_u[:, None] + kx[None, :]))
         self._inv_v = 1.0 / (mass + mu_bar * (ky_v[:, None] + kx[None, :]))
-        self._nu = nx * ny
+        self._nu, self._nx = nx * ny, nx
         self._shape_u, self._shape_v = (ny, nx), (ny - 1, nx)
 
     def __call__(self, r: Array) -> Array:
-        ru = r[:self._nu].reshape(self._shape_u)
-        rv = r[self._nu:].reshape(self._shape_v)
-        wu = idst(dst(fft(ru, axis=1), type=2, axis=0) * self._inv_u, type=2, axis=0)
-        wv = idst(dst(fft(rv, axis=1), type=1, axis=0) * self._inv_v, type=1, axis=0)
-        return np.concatenate([np.real(ifft(wu, axis=1)).ravel(),
-                               np.real(ifft(wv, axis=1)).ravel()])
+        out = np.empty_like(r)
+        for part, shape, kind, inverse in ((slice(0, self._nu), self._shape_u, 2, self._inv_u),
+                                           (slice(self._nu, None), self._shape_v, 1,
+                                            self._inv_v)):
+            f = r[part].reshape(shape)
+            spectrum = rfft(dst(f, type=kind, axis=0), axis=1) * inverse
+            out[part] = idst(irfft(spectrum, n=self._nx, axis=1), type=kind, axis=0).ravel()
+        return out
 
 
 class ViscousSolver:
@@ -387,17 +392,13 @@ def velocity_at(grid: Grid, state: FlowState, x: Array, y: Array, wall_speed: fl
 def _bilinear(field: Array, xs: Array, ys: Array, x: Array, y: Array, width: float
               ) -> tuple[Array, Array, Array]:
     """Bilinear interpolant of field (len(ys), len(xs)) on a grid periodic in x (spacing of
-    xs uniform), non-uniform rows ys; value and derivatives at the points."""
-    hx = xs[1] - xs[0]
-    sx = np.mod(x - xs[0], width) / hx
-    i = np.minimum(sx.astype(int), xs.size - 1)
-    s = sx - i
-    i1 = (i + 1) % xs.size
-    j = np.clip(np.searchsorted(ys, y) - 1, 0, ys.size - 2)
-    hy = ys[j + 1] - ys[j]
-    t = np.clip((y - ys[j]) / hy, 0.0, 1.0)
-    f00, f10, f01, f11 = field[j, i], field[j, i1], field[j + 1, i], field[j + 1, i1]
-    value = (1 - s) * (1 - t) * f00 + s * (1 - t) * f10 + (1 - s) * t * f01 + s * t * f11
-    ddx = ((1 - t) * (f10 - f00) + t * (f11 - f01)) / hx
-    ddy = ((1 - s) * (f01 - f00) + s * (f11 - f10)) / hy
-    return value, ddx, ddy
+    xs uniform), non-uniform rows ys; value and derivatives at the points (compiled,
+    :func:`.kernels.bilinear_points`)."""
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+    shape = x.shape
+    xf, yf = np.ascontiguousarray(x).ravel(), np.ascontiguousarray(y).ravel()
+    out = np.empty((3, xf.size))
+    bilinear_points(np.ascontiguousarray(field), float(xs[0]), float(xs[1] - xs[0]),
+                    np.ascontiguousarray(ys, dtype=np.float64), width, xf, yf, out[0], out[1],
+                    out[2])
+    return out[0].reshape(shape), out[1].reshape(shape), out[2].reshape(shape)

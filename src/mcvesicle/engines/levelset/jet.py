@@ -31,6 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
+from .kernels import hermite_points
+
 Array = NDArray[np.float64]
 #: u(x, y) -> (u, v, du/dx, du/dy, dv/dx, dv/dy), all shaped like x.
 Velocity = Callable[[Array, Array], tuple[Array, Array, Array, Array, Array, Array]]
@@ -70,43 +72,21 @@ class Jet:
         return cls(*f(*grid.nodes()))
 
 
-def _cubic(s: Array) -> tuple[Array, ...]:
-    """Hermite basis on [0, 1] (value at 0, slope at 0, value at 1, slope at 1) and slopes."""
-    s2, s3 = s * s, s * s * s
-    values = (2 * s3 - 3 * s2 + 1, s3 - 2 * s2 + s, -2 * s3 + 3 * s2, s3 - s2)
-    slopes = (6 * s2 - 6 * s, 3 * s2 - 4 * s + 1, -6 * s2 + 6 * s, 3 * s2 - 2 * s)
-    return values + slopes
-
-
 def hermite(grid: NodeGrid, jet: Jet, x: Array, y: Array) -> tuple[Array, Array, Array]:
-    """The bicubic Hermite interpolant H and its gradient at the points (x, y)."""
-    h = grid.h
-    xs = np.mod(x, grid.width) / h
-    ys = np.clip((y - grid.y0) / h, 0.0, grid.ny * (1 - 1e-12))
-    i = np.minimum(xs.astype(int), grid.nx - 1)
-    j = np.minimum(ys.astype(int), grid.ny - 1)
-    s, t = xs - i, ys - j
-    i1 = (i + 1) % grid.nx
-    bx = _cubic(s)
-    by = _cubic(t)
-    value = np.zeros_like(s)
-    gx = np.zeros_like(s)
-    gy = np.zeros_like(s)
-    # Corner (a, b) in {0, 1}^2 uses the basis functions 2a, 2a+1 in x and 2b, 2b+1 in y.
-    for a, ii in ((0, i), (1, i1)):
-        for b, jj in ((0, j), (1, j + 1)):
-            f, fx, fy, fxy = (arr[jj, ii] for arr in (jet.phi, jet.phi_x, jet.phi_y,
-                                                      jet.phi_xy))
-            vx, sx = bx[2 * a], bx[2 * a + 1]  # value / slope basis in x
-            dvx, dsx = bx[4 + 2 * a], bx[5 + 2 * a]  # their derivatives in s
-            vy, sy = by[2 * b], by[2 * b + 1]
-            dvy, dsy = by[4 + 2 * b], by[5 + 2 * b]
-            value += f * vx * vy + h * fx * sx * vy + h * fy * vx * sy + h * h * fxy * sx * sy
-            gx += (f * dvx * vy + h * fx * dsx * vy + h * fy * dvx * sy
-                   + h * h * fxy * dsx * sy) / h
-            gy += (f * vx * dvy + h * fx * sx * dvy + h * fy * vx * dsy
-                   + h * h * fxy * sx * dsy) / h
-    return value, gx, gy
+    """The bicubic Hermite interpolant H and its gradient at the points (x, y).
+
+    In the cell [x_i, x_i + h] x [y_j, y_j + h] with local coordinates (s, t) in [0, 1]^2,
+    H = sum over the corners of f V(s) V(t) + h f_x S(s) V(t) + h f_y V(s) S(t)
+    + h^2 f_xy S(s) S(t), with the cubic Hermite value and slope bases V and S (compiled,
+    :func:`.kernels.hermite_points`).
+    """
+    x, y = np.broadcast_arrays(np.asarray(x, dtype=np.float64), np.asarray(y, dtype=np.float64))
+    shape = x.shape
+    xf, yf = np.ascontiguousarray(x).ravel(), np.ascontiguousarray(y).ravel()
+    value, gx, gy = np.empty(xf.size), np.empty(xf.size), np.empty(xf.size)
+    hermite_points(jet.phi, jet.phi_x, jet.phi_y, jet.phi_xy, grid.h, grid.width, grid.y0,
+                   xf, yf, value, gx, gy)
+    return value.reshape(shape), gx.reshape(shape), gy.reshape(shape)
 
 
 def trace_back(velocity: Velocity, x: Array, y: Array, dt: float
@@ -133,16 +113,35 @@ def trace_back(velocity: Velocity, x: Array, y: Array, dt: float
 
 def advect(grid: NodeGrid, jet: Jet, velocity: Velocity, dt: float) -> Jet:
     """One step of the jet scheme (module docstring)."""
+    return advect_all(grid, [jet], velocity, dt)[0]
+
+
+def advect_all(grid: NodeGrid, jets: list[Jet], velocity: Velocity, dt: float) -> list[Jet]:
+    """One step of the jet scheme for several fields carried by the same flow.
+
+    The characteristics (and their Jacobians) through the nodes and the offset points
+    x +- eps e_x, x +- eps e_y are traced once and serve every field.
+    """
     x, y = grid.nodes()
     eps = 1e-3 * grid.h
+    offsets = ((0.0, 0.0), (eps, 0.0), (-eps, 0.0), (0.0, eps), (0.0, -eps))
+    traces = [trace_back(velocity, x + ox, y + oy, dt) for ox, oy in offsets]
+    out = []
+    for jet in jets:
+        parts = []
+        for fx, fy, g in traces:
+            value, hx, hy = hermite(grid, jet, fx, fy)
+            # grad phi_new = G^T grad H(X)
+            parts.append((value, g[..., 0, 0] * hx + g[..., 1, 0] * hy,
+                          g[..., 0, 1] * hx + g[..., 1, 1] * hy))
+        (phi, phi_x, phi_y), east, west, north, south = parts
+        out.append(Jet(phi, phi_x, phi_y, _cross(east[2], west[2], north[1], south[1], eps)))
+    return out
 
-    def value_and_gradient(px: Array, py: Array) -> tuple[Array, Array, Array]:
-        fx, fy, g = trace_back(velocity, px, py, dt)
-        value, hx, hy = hermite(grid, jet, fx, fy)
-        # grad phi_new = G^T grad H(X)
-        return value, g[..., 0, 0] * hx + g[..., 1, 0] * hy, g[..., 0, 1] * hx + g[..., 1, 1] * hy
 
-    return jet_of(value_and_gradient, x, y, eps)
+def _cross(east_y: Array, west_y: Array, north_x: Array, south_x: Array, eps: float) -> Array:
+    """phi_xy from the gradients at x +- eps: symmetric in the order of differentiation."""
+    return 0.5 * ((east_y - west_y) + (north_x - south_x)) / (2 * eps)
 
 
 def jet_of(value_and_gradient: Callable[[Array, Array], tuple[Array, Array, Array]],
@@ -155,5 +154,4 @@ def jet_of(value_and_gradient: Callable[[Array, Array], tuple[Array, Array, Arra
     west_y = value_and_gradient(x - eps, y)[2]
     north_x = value_and_gradient(x, y + eps)[1]
     south_x = value_and_gradient(x, y - eps)[1]
-    phi_xy = 0.5 * ((east_y - west_y) + (north_x - south_x)) / (2 * eps)
-    return Jet(phi, phi_x, phi_y, phi_xy)
+    return Jet(phi, phi_x, phi_y, _cross(east_y, west_y, north_x, south_x, eps))

@@ -48,7 +48,7 @@ from ..bim.run import material_fields, trajectory
 from .contour import zero_contour
 from .coupling import coupled_step
 from .fluid import FlowSolver, FlowState, Grid, velocity_at
-from .jet import Jet, NodeGrid, advect, hermite
+from .jet import Jet, NodeGrid, advect_all, hermite
 from .material import extend, label_jets
 from .reinit import ClosedCurve, distance_jet, reinitialise
 from .surface_force import DELTA_HALF_WIDTH
@@ -256,7 +256,8 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
                                                        result.tension)
 
         velocity = partial(velocity_at, grid, result.flow, wall_speed=flow.wall_speed)
-        state.jets = {name: advect(nodes, jet, velocity, dt) for name, jet in state.jets.items()}
+        state.jets = dict(zip(_JETS, advect_all(nodes, [state.jets[k] for k in _JETS],
+                                                velocity, dt), strict=True))
         state.step += 1
         if state.step % ls.reinit_every == 0:
             state.jets["phi"] = reinitialise(nodes, state.jets["phi"])

@@ -1,0 +1,149 @@
+"""The level-set engine against the boundary-integral engine: the numbers of docs/levelset.md.
+
+Run: ``python benchmarks/levelset_validation.py [OUT_DIR] [--only NAME ...]`` (about two
+hours on one core, most of it the 256^2 runs). Every run is written to OUT_DIR (default
+``levelset_validation``) as a trajectory and skipped when it is there already, so an
+interrupted run of this script continues where it stopped. The tests in
+tests/test_levelset_engine.py assert bounds on the same quantities at 64^2.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import xarray as xr
+from threadpoolctl import threadpool_limits
+
+from mcvesicle.config import parse_config
+from mcvesicle.geometry import Curve
+from mcvesicle.io import read_trajectory, write_trajectory
+from mcvesicle.membrane import bending_energy
+from mcvesicle.regimes import classify
+from mcvesicle.simulate import run
+
+OUT = Path(sys.argv[1]) if len(sys.argv) > 1 and not sys.argv[1].startswith("--") else Path(
+    "levelset_validation")
+ONLY = sys.argv[sys.argv.index("--only") + 1:] if "--only" in sys.argv else None
+
+
+def config(engine: str, physics: dict, numerics: dict, **tables: dict):
+    data = {"engine": engine, "physics": {"capillary": 10.0, **physics},
+            "initial": {"kind": "ellipse"}, "numerics": numerics, **tables}
+    if engine == "bim":
+        data["numerics"] = {"points": 64, "dt": 0.01, **{k: v for k, v in numerics.items()
+                                                          if k != "dt"}}
+    return parse_config(data)
+
+
+def simulate(name: str, cfg) -> tuple[xr.Dataset, float]:
+    """The run's trajectory (from OUT if there) and its wall time in seconds."""
+    path = OUT / f"{name}.nc"
+    if not path.is_file():
+        start = time.perf_counter()
+        ds = run(cfg)
+        ds.attrs["wall_time"] = time.perf_counter() - start
+        write_trajectory(ds, path)
+    ds = read_trajectory(path)
+    return ds, float(ds.attrs["wall_time"])
+
+
+def steady(ds: xr.Dataset) -> tuple[float, float]:
+    return float(ds["inclination_angle"][-1]), float(ds["deformation"][-1])
+
+
+def tank_treading() -> None:
+    print("## Tank-treading, lambda 1, Ca 10, t_end 6 (dt 0.02), against the BIM (N 64)")
+    for ra in (0.9, 0.8):
+        ref, _ = simulate(f"bim_ra{ra}", config("bim", {"reduced_area": ra}, {"t_end": 6.0}))
+        phi_ref, d_ref = steady(ref)
+        print(f"R_A {ra}: BIM angle {phi_ref:.5f}, D {d_ref:.5f}")
+        box8 = []
+        for cells, box in ((64, 8.0), (128, 8.0), (256, 8.0), (128, 16.0), (256, 16.0)):
+            if ra == 0.8 and (cells, box) == (256, 16.0):
+                continue
+            ds, wall = simulate(
+                f"tt_ra{ra}_n{cells}_box{box:g}",
+                config("levelset", {"reduced_area": ra}, {"t_end": 6.0, "dt": 0.02},
+                       levelset={"cells": cells, "box": [box, box]}, output={"save_every": 5}))
+            phi, d = steady(ds)
+            h = box / cells
+            if box == 8.0:
+                box8.append(phi)
+            drift = float(np.abs(ds["length"][-1] / ds["length"][0] - 1))
+            print(f"  box {box:g}, {cells}^2 (h {h:.4f}): angle {phi:.5f} (BIM {phi - phi_ref:+.5f})"
+                  f", D {d:.5f} ({d - d_ref:+.5f}), length drift {drift:.1e}, "
+                  f"{wall / 300:.2f} s per step")
+        if len(box8) == 3:
+            ratio = (box8[0] - box8[1]) / (box8[1] - box8[2])
+            limit = box8[2] + (box8[2] - box8[1]) / (ratio - 1)
+            print(f"  box 8: grid convergence order {np.log2(abs(ratio)):.2f}, extrapolated "
+                  f"angle {limit:.5f} (BIM {limit - phi_ref:+.5f}: the confinement)")
+
+
+def time_step() -> None:
+    print("## Time step, R_A 0.9, 64^2, box 8, t_end 6")
+    angles = []
+    for dt in (0.04, 0.02, 0.01):
+        ds, _ = simulate(f"dt_ra0.9_{dt:g}" if dt != 0.02 else "tt_ra0.9_n64_box8",
+                         config("levelset", {"reduced_area": 0.9}, {"t_end": 6.0, "dt": dt},
+                                levelset={"cells": 64, "box": [8.0, 8.0]},
+                                output={"save_every": 5}))
+        angles.append(steady(ds)[0])
+        print(f"  dt {dt:g}: angle {angles[-1]:.6f}")
+    ratio = (angles[0] - angles[1]) / (angles[1] - angles[2])
+    print(f"  temporal order {np.log2(abs(ratio)):.2f}; dt 0.02 differs from the dt -> 0 limit"
+          f" by {(angles[1] - angles[2]) * (1 + 1 / (ratio - 1)):+.2e} rad")
+
+
+def reynolds() -> None:
+    print("## Finite Reynolds number, R_A 0.9, lambda 1, 128^2, box 8")
+    for re in (1e-3, 0.1, 1.0):
+        name = "tt_ra0.9_n128_box8" if re == 1e-3 else f"re{re:g}_ra0.9_n128"
+        ds, _ = simulate(name, config("levelset", {"reduced_area": 0.9},
+                                      {"t_end": 6.0, "dt": 0.02},
+                                      levelset={"cells": 128, "reynolds": re},
+                                      output={"save_every": 5}))
+        phi, d = steady(ds)
+        print(f"  Re {re:g}: angle {phi:.5f}, D {d:.5f}")
+
+
+def relaxation() -> None:
+    print("## Relaxation at rest, R_A 0.8 ellipse, Ca 1, 128^2, dt 0.05, to t = 20")
+    ds, wall = simulate("relax_ra0.8_n128", config(
+        "levelset", {"reduced_area": 0.8, "flow": "none", "capillary": 1.0},
+        {"t_end": 20.0, "dt": 0.05}, levelset={"cells": 128}, output={"save_every": 4}))
+    curve = Curve.from_points(ds["x"].values, ds["y"].values)
+    energy = bending_energy(curve, ds["bending"].values, ds["spontaneous_curvature"].values)
+    rise = float(np.max(np.diff(energy)) / energy[0])
+    lost = float(np.sum(np.abs(ds["area_correction"].values)) / float(ds["area"][0]))
+    drift = float(np.max(np.abs(ds["length"].values / ds["length"].values[0] - 1)))
+    print(f"  energy {energy[0]:.5f} -> {energy[-1]:.5f}; largest rise between frames "
+          f"{rise:+.1e} relative; area lost by the transport and restored {lost:.1e}; "
+          f"length drift {drift:.1e}; {wall:.0f} s ({wall / 400:.2f} s per step)")
+
+
+def tumbling() -> None:
+    print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40")
+    for engine, lams, extra in (("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}),
+                                ("levelset", (4.0, 5.0), {"levelset": {"cells": 64}})):
+        for lam in lams:
+            ds, _ = simulate(f"lam_{engine}_{lam:g}", config(
+                engine, {"reduced_area": 0.8, "viscosity_ratio": lam},
+                {"t_end": 40.0, "dt": 0.02}, output={"save_every": 10}, **extra))
+            s = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.5)
+            print(f"  {engine}, lambda {lam:g}: {s.regime}, final angle "
+                  f"{float(ds['inclination_angle'][-1]):.4f}, status {ds.attrs['status']}")
+
+
+STUDIES = {"tank_treading": tank_treading, "time_step": time_step, "reynolds": reynolds,
+           "relaxation": relaxation, "tumbling": tumbling}
+
+if __name__ == "__main__":
+    OUT.mkdir(parents=True, exist_ok=True)
+    with threadpool_limits(1):
+        for name, study in STUDIES.items():
+            if ONLY is None or name in ONLY:
+                study()
