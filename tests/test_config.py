@@ -107,7 +107,8 @@ BAD: dict[str, tuple[dict[str, Any], str, str]] = {
     ),
     "bool_for_int": (with_("numerics.points", True), "numerics.points", "expected a number"),
     "table_for_physics": (with_("physics", [1, 2]), "physics", "valid dictionary"),
-    "engine_unknown": (with_("engine", "lattice_boltzmann"), "engine", "'theory' or 'bim'"),
+    "engine_unknown": (with_("engine", "lattice_boltzmann"), "engine",
+                       "'theory', 'bim' or 'levelset'"),
     "closure_unknown": (
         with_("numerics.closure", "magic"),
         "numerics.closure",
@@ -381,3 +382,14 @@ def test_theory_modes_default_and_explicit() -> None:
     assert parse_config(deep).theory_modes == 7  # highest mode + 2
     assert parse_config(BASE).theory_modes == 6  # at least 6
     assert parse_config(with_("numerics.modes", 9, deep)).theory_modes == 9
+
+
+def test_every_example_configuration_is_valid():
+    from pathlib import Path
+
+    from mcvesicle.config import load_config
+
+    examples = sorted((Path(__file__).parent.parent / "examples").glob("*.toml"))
+    assert len(examples) >= 10
+    for path in examples:
+        load_config(path)  # raises ConfigError with the file and field otherwise

@@ -442,6 +442,40 @@ def test_killed_bim_task_resumes_from_its_checkpoint(cluster, tmp_path):
     assert sorted(p.name for p in target.parent.iterdir()) == [target.name]  # no checkpoint
 
 
+def test_levelset_sweep_resumes_a_killed_run_bitwise(cluster, tmp_path):
+    """A level-set sweep on the cluster: a run killed (SIGKILL) mid-way resumes from its
+    checkpoint; both runs equal direct runs bit for bit, and no checkpoint is left."""
+    base = {"engine": "levelset", "physics": {"reduced_area": 0.9, "capillary": 10.0},
+            "initial": {"kind": "ellipse"},
+            "numerics": {"t_end": 0.5, "dt": 0.02, "checkpoint_every": 2}}
+    spec = parse_sweep(_spec({"physics.viscosity_ratio": [1.0, 2.0]}, base=base))
+    config = spec.points()[0][1]
+    target = run_path(tmp_path, run_id(config))
+    code = (
+        "import sys, json\n"
+        "from mcvesicle.sweep.tasks import Task, run_task\n"
+        "run_task(Task(*json.loads(sys.argv[1])))\n"
+    )
+    task = [[config.to_toml()], [str(target)], str(target.with_suffix(".ckpt"))]
+    target.parent.mkdir(parents=True)
+    proc = subprocess.Popen([sys.executable, "-c", code, json.dumps(task)])
+    deadline = time.monotonic() + 120
+    while not target.with_suffix(".ckpt").exists() and time.monotonic() < deadline:
+        time.sleep(0.01)
+    proc.send_signal(signal.SIGKILL)
+    proc.wait(timeout=30)
+    assert target.with_suffix(".ckpt").exists() and not target.exists()
+    summary = run_sweep(spec, tmp_path, scheduler=cluster.scheduler_address)
+    assert list(summary["status"].values) == ["complete"] * 2
+    for row, (_, cfg) in enumerate(spec.points()):
+        stored = read_trajectory(tmp_path / summary["file"].values[row])
+        direct = run(cfg)
+        assert stored.attrs["engine"] == "levelset"
+        for name in ("x", "y", "tension", "inclination_angle"):
+            np.testing.assert_array_equal(stored[name].values, direct[name].values)
+    assert not list(target.parent.glob("*.ckpt"))
+
+
 def test_worker_killed_mid_sweep(slow, cluster, client, tmp_path):
     path, reference = slow
     before = client.run(os.getpid)
