@@ -73,8 +73,8 @@ def tank_treading() -> None:
             if box == 8.0:
                 box8.append(phi)
             drift = float(np.abs(ds["length"][-1] / ds["length"][0] - 1))
-            print(f"  box {box:g}, {cells}^2 (h {h:.4f}): angle {phi:.5f} (BIM {phi - phi_ref:+.5f})"
-                  f", D {d:.5f} ({d - d_ref:+.5f}), length drift {drift:.1e}, "
+            print(f"  box {box:g}, {cells}^2 (h {h:.4f}): angle {phi:.5f} (BIM "
+                  f"{phi - phi_ref:+.5f}), D {d:.5f} ({d - d_ref:+.5f}), length drift {drift:.1e}, "
                   f"{wall / 300:.2f} s per step")
         if len(box8) == 3:
             ratio = (box8[0] - box8[1]) / (box8[1] - box8[2])
@@ -138,8 +138,35 @@ def tumbling() -> None:
                   f"{float(ds['inclination_angle'][-1]):.4f}, status {ds.attrs['status']}")
 
 
+def figures() -> None:
+    print("## The paper's Fig. 3a (eps 0.01, Q 3, C 1, M 2) and Fig. 6 (eps 0.1, M 4) cases")
+    cases = (("fig3a_k0.8", {"eps": 0.01, "kappa_bar_over_C": 0.8, "M": 2}, 4 * np.pi, {}),
+             ("fig3a_k1.2", {"eps": 0.01, "kappa_bar_over_C": 1.2, "M": 2}, 4 * np.pi, {}),
+             ("fig6_m4", {"eps": 0.1, "kappa_bar_over_C": 2.0, "M": 4}, 20.0,
+              {"initial": {"kind": "ellipse"}}))
+    for name, paper, t_end, extra in cases:
+        paper = {"Q": 3.0, "C": 1.0, "lambda": 1.0, **paper}
+        ref, _ = simulate(f"bim_{name}", parse_config({
+            "engine": "bim", "paper": paper, "output": {"save_every": 2},
+            "numerics": {"points": 64, "dt": 0.01, "t_end": t_end}, **extra}))
+        s = classify(ref["time"].values, ref["inclination_angle"].values, discard=0.1)
+        print(f"{name}: BIM {s.regime}, min angle {s.min_inclination_angle:.3f}")
+        for cells in (64, 128):
+            ds, wall = simulate(f"{name}_n{cells}", parse_config({
+                "engine": "levelset", "paper": paper, "output": {"save_every": 1},
+                "numerics": {"dt": 0.02, "t_end": t_end}, "levelset": {"cells": cells},
+                **extra}))
+            t = ds["time"].values
+            ref_phi = np.interp(t, ref["time"].values, ref["inclination_angle"].values)
+            rms = float(np.sqrt(np.mean((ds["inclination_angle"].values - ref_phi) ** 2)))
+            s = classify(t, ds["inclination_angle"].values, discard=0.1)
+            print(f"  {cells}^2: {s.regime}, min angle {s.min_inclination_angle:.3f}, RMS "
+                  f"difference from the BIM {rms:.3f} rad, status {ds.attrs['status']}, "
+                  f"{wall:.0f} s")
+
+
 STUDIES = {"tank_treading": tank_treading, "time_step": time_step, "reynolds": reynolds,
-           "relaxation": relaxation, "tumbling": tumbling}
+           "relaxation": relaxation, "figures": figures, "tumbling": tumbling}
 
 if __name__ == "__main__":
     OUT.mkdir(parents=True, exist_ok=True)
