@@ -60,9 +60,10 @@ def test_surface_force_reads_back_with_its_adjoint_at_second_order():
 
 def test_circle_at_rest_has_spurious_velocities_falling_with_the_grid():
     """An exact circle at rest with uniform bending (Ca = 1): the flow it drives is spurious.
-    A start-up transient (the pressure builds up by the rotational projection, by a factor
-    of about 0.45 a step) leaves, after eight steps, a maximum that falls faster than h^2
-    (measured 2.7e-2, 4.3e-3, 4.3e-4 at 32^2, 64^2, 128^2)."""
+    The normal force is spread as a discrete gradient and its gradient part goes to the
+    pressure at once (balanced force), so what is left is small and falls fast with the
+    grid: maxima over eight steps 4.4e-4, 3.3e-5, 1.8e-6 at 32^2, 64^2, 128^2 (the
+    unbalanced spreading gave 2.7e-2, 4.3e-3, 4.3e-4)."""
     peaks = []
     for cells in (32, 64, 128):
         grid = Grid(cells, cells, 8.0)
@@ -70,17 +71,40 @@ def test_circle_at_rest_has_spurious_velocities_falling_with_the_grid():
         n = max(16, 2 * round(np.pi / (2 * grid.h)))
         jet = distance_jet(nodes, ClosedCurve(*circle_points(grid, 512)))
         flow = FlowSolver(grid, 1e-3, wall_speed=0.0)
-        state, sigma = flow.rest(), None
+        state, sigma, peak = flow.rest(), None, 0.0
+        # The length target as the contour measures it: a circle cannot change its length
+        # at fixed area, so any other target has no solution.
+        length0 = float(Curve.from_points(*zero_contour(nodes, jet, n)).length)
         for _ in range(8):
             x, y = zero_contour(nodes, jet, n)
             result = coupled_step(flow, state, np.ones((cells, cells)), x, y, np.ones(n),
-                                  np.zeros(n), 1.0, 1.0, 2 * np.pi, 0.02, sigma)
+                                  np.zeros(n), 1.0, 1.0, length0, 0.02, sigma)
             assert result.converged
             state, sigma = result.flow, result.multiplier
-        peaks.append(max(np.abs(state.u).max(), np.abs(state.v).max()))
+            peak = max(peak, np.abs(state.u).max(), np.abs(state.v).max())
+        peaks.append(peak)
     assert peaks[0] > peaks[1] > peaks[2]
-    assert np.log2(peaks[0] / peaks[2]) / 2 > 2.5, peaks
-    assert peaks[2] < 1e-3
+    assert np.log2(peaks[0] / peaks[2]) / 2 > 3.0, peaks
+    assert peaks[2] < 1e-5
+
+
+def test_stiff_membrane_tank_treads_at_the_boundary_integral_rate():
+    """Ca = 0.01, R_A = 0.99, dt = 0.02: the membrane's mean angular velocity agrees with the
+    boundary-integral engine's (second order, dt 0.01) within 2 % (measured 0.9 %). With the
+    whole displacement in the implicit bending it was half of it (the sliding points turn the
+    frozen-geometry force: a torque of order dt/Ca; coupling.slide_remover)."""
+    physics = {"reduced_area": 0.99, "capillary": 0.01}
+    ds = run_levelset(levelset(physics, {"t_end": 1.0, "dt": 0.02}))
+    ref = run_bim(parse_config({"engine": "bim", "physics": physics,
+                                "initial": {"kind": "ellipse"},
+                                "numerics": {"t_end": 1.0, "dt": 0.01}}))
+
+    def rate(d):
+        late = d["time"].values >= 0.4
+        return np.polyfit(d["time"].values[late], d["material_phase"].values[late], 1)[0]
+
+    assert ds.attrs["status"] == "complete"
+    assert abs(rate(ds) / rate(ref) - 1) < 0.02, (rate(ds), rate(ref))
 
 
 def test_relaxation_at_rest_never_increases_the_bending_energy():

@@ -86,7 +86,13 @@ class Grid:
 class FlowState:
     u: Array  # (ny, nx)
     v: Array  # (ny + 1, nx), rows 0 and ny are the walls (zero)
-    p: Array  # (ny, nx)
+    p: Array  # (ny, nx), the whole pressure
+    p_force: Array | None = None  # the part of p that balances the body force's gradient part
+
+    @property
+    def p_rest(self) -> Array:
+        """The pressure less the part that balances the last body force (see balance)."""
+        return self.p if self.p_force is None else self.p - self.p_force
 
 
 def divergence(grid: Grid, u: Array, v: Array) -> Array:
@@ -303,11 +309,32 @@ class FlowSolver:
     def viscous_solver(self, mu: Array, dt: float) -> ViscousSolver:
         return ViscousSolver(self.grid, mu, self.reynolds / dt)
 
+    def balance(self, fu: Array, fv: Array) -> tuple[Array, Array, Array]:
+        """The body force (u faces, interior v faces) split as f = f_s + grad q, with
+        lap q = div f (Neumann at the walls): returns f_s, which is discretely
+        divergence-free, and q.
+
+        The pressure takes q whole (p = p_rest + q), and the viscous step sees only f_s:
+        the same equations, but a force that is a gradient (a circle's tension, the
+        Laplace pressure jump) is balanced exactly, at once, instead of through the
+        projection's lagged pressure (which near the walls leaves a flow behind).
+        """
+        h = self.grid.h
+        v_full = np.zeros((self.grid.ny + 1, self.grid.nx))
+        v_full[1:-1] = fv
+        q = self._pressure.solve(divergence(self.grid, fu, v_full))
+        return fu - (q - np.roll(q, 1, axis=1)) / h, fv - (q[1:] - q[:-1]) / h, q
+
     def explicit_terms(self, state: FlowState, dt: float) -> tuple[Array, Array]:
-        """(Re/dt) u^n - Re (u^n . grad) u^n - grad p^n at the u and interior v faces."""
+        """(Re/dt) u^n - Re (u^n . grad) u^n - grad p_rest^n at the u and interior v faces.
+
+        p_rest is the pressure less its part that balanced the last force's gradient
+        (:meth:`balance`); without a balanced force it is the whole pressure.
+        """
         re, h = self.reynolds, self.grid.h
-        grad_px = (state.p - np.roll(state.p, 1, axis=1)) / h
-        grad_py = (state.p[1:] - state.p[:-1]) / h
+        p = state.p_rest
+        grad_px = (p - np.roll(p, 1, axis=1)) / h
+        grad_py = (p[1:] - p[:-1]) / h
         adv_u, adv_v = self._advection(state)
         return ((re / dt) * state.u - re * adv_u - grad_px,
                 (re / dt) * state.v[1:-1] - re * adv_v - grad_py)

@@ -51,18 +51,12 @@ from .fluid import FlowSolver, FlowState, Grid, velocity_at
 from .jet import Jet, NodeGrid, advect_all, hermite
 from .material import extend, label_jets
 from .reinit import ClosedCurve, distance_jet, reinitialise
-from .surface_force import DELTA_HALF_WIDTH
+from .surface_force import DELTA_HALF_WIDTH, smoothed_heaviside
 
 Array = NDArray[np.float64]
 Progress = Callable[[float], None]
 
 _JETS = ("phi", "cos", "sin")
-
-
-def smoothed_heaviside(phi: Array, eps: float) -> Array:
-    """0 for phi < -eps, 1 for phi > eps, (1 + phi/eps + sin(pi phi/eps)/pi)/2 between."""
-    mid = 0.5 * (1.0 + phi / eps + np.sin(np.pi * phi / eps) / np.pi)
-    return np.where(phi < -eps, 0.0, np.where(phi > eps, 1.0, mid))
 
 
 @dataclass
@@ -103,7 +97,8 @@ class _State:
             arrays[f"frames_{name}"] = np.stack(values) if values else np.zeros((0,))
         tmp = path.with_name(path.name + ".tmp")
         with open(tmp, "wb") as fh:
-            np.savez(fh, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p,
+            p_force = self.flow.p_force if self.flow.p_force is not None else 0 * self.flow.p
+            np.savez(fh, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p, p_force=p_force,
                      multiplier=self.multiplier, tension=self.tension, step=self.step,
                      status=self.status,
                      correction=self.correction)
@@ -125,7 +120,8 @@ class _State:
             frames.time = [float(t) for t in frames.time]
             frames.correction = [float(c) for c in frames.correction]
             frames.field_time = [float(t) for t in frames.field_time]
-            return cls(jets, FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy()),
+            flow = FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy(), d["p_force"].copy())
+            return cls(jets, flow,
                        d["multiplier"].copy(), d["tension"].copy(), int(d["step"]),
                        str(d["status"]),
                        float(d["correction"]), frames)
@@ -153,11 +149,16 @@ def _setup(config: Config) -> tuple[_Setup, dict[str, Jet]]:
     centre = (width / 2 + config.initial.center[0], config.initial.center[1])
     alpha = resample_equal_arclength(Curve.from_points(x, y), 512)
     curve = ClosedCurve(interpolate_periodic(x, alpha), interpolate_periodic(y, alpha))
-    fine = Curve.from_points(x, y)
     cos, sin = label_jets(nodes, centre)
     jets = {"phi": distance_jet(nodes, curve), "cos": cos, "sin": sin}
-    return _Setup(grid, nodes, flow, ls.membrane_points, float(fine.area),
-                  float(fine.length)), jets
+    # The targets of the area correction and of the length constraint are measured as every
+    # step measures them, on the N-point contour of the level set: a mismatch of the two
+    # representations (1e-7 at 64^2) would otherwise be "corrected" every step, and for a
+    # nearly circular vesicle, whose length hardly changes at fixed area, that takes a
+    # large spurious tension.
+    n = ls.membrane_points
+    start = Curve.from_points(*zero_contour(nodes, jets["phi"], n))
+    return _Setup(grid, nodes, flow, n, float(start.area), float(start.length)), jets
 
 
 def _centres_velocity(flow: FlowState) -> tuple[Array, Array]:

@@ -56,59 +56,114 @@ def smoothed_delta(d: Array, eps: float) -> Array:
     return np.where(np.abs(d) < eps, (1.0 + np.cos(np.pi * d / eps)) / (2.0 * eps), 0.0)
 
 
-def _band(curve: ClosedCurve, qx: Array, qy: Array, eps: float, n: int, fine: Array
-          ) -> tuple[NDArray[np.intp], Array]:
-    """Flat indices of the points within eps of the curve and their weights (m, N)."""
-    tree = cKDTree(fine.T)
-    near, _ = tree.query(np.stack([qx.ravel(), qy.ravel()], axis=-1))
-    # The fine sample is within ~h/8 of every curve point; keep a margin.
-    index = np.flatnonzero(near < eps + 0.5 * eps)
-    alpha, p, normal = curve.project(qx.ravel()[index], qy.ravel()[index])
-    d = (qx.ravel()[index] - p[0]) * normal[0] + (qy.ravel()[index] - p[1]) * normal[1]
-    delta = smoothed_delta(d, eps)
-    keep = delta > 0
-    index, alpha, delta = index[keep], alpha[keep], delta[keep]
-    nodes = 2 * np.pi * np.arange(n) / n
-    weights = delta[:, None] * cardinal(alpha[:, None] - nodes[None, :], n)
-    return index, weights
+@dataclass(frozen=True)
+class _Sampled:
+    """A fine sample of the curve (points and derivatives, (2, M)) with its k-d tree."""
+
+    curve: ClosedCurve
+    points: Array
+    slopes: Array
+    tree: cKDTree
+
+    @classmethod
+    def of(cls, curve: ClosedCurve, m: int) -> _Sampled:
+        p, dp, _ = curve.evaluate(2 * np.pi * np.arange(m) / m)
+        return cls(curve, p, dp, cKDTree(p.T))
+
+    def signed_distance(self, qx: Array, qy: Array, reach: float
+                        ) -> tuple[NDArray[np.bool_], Array, Array, Array]:
+        """For flat points: which are within ``reach`` of the curve, and for those the
+        closest-point parameter alpha, the signed distance d (outside positive) and the unit
+        tangent (2, m) there; farther points get only their side, as d = +-inf."""
+        q = np.stack([qx, qy], axis=-1)
+        near_d, index = self.tree.query(q)
+        near = near_d < reach
+        alpha, p, normal = self.curve.project(qx[near], qy[near])
+        d = np.empty(qx.size)
+        d[near] = (qx[near] - p[0]) * normal[0] + (qy[near] - p[1]) * normal[1]
+        far = ~near
+        rel = q[far] - self.points[:, index[far]].T  # the side from the sample's normal
+        slope = self.slopes[:, index[far]]
+        d[far] = np.where(rel[:, 0] * slope[1] - rel[:, 1] * slope[0] < 0, -np.inf, np.inf)
+        return near, alpha, d, np.stack([-normal[1], normal[0]])
 
 
 @dataclass(frozen=True)
 class SurfaceForce:
-    """Spreading of point forces to the faces and the adjoint reading of velocities."""
+    """Spreading of point forces to the faces and the adjoint reading of velocities.
+
+    The force F at the points is split into its normal and tangential parts F_n, F_t (with
+    the membrane's outward normal and tangent at the points). The normal part is spread as
+    F_n(alpha) times the MAC gradient of the smoothed Heaviside H_eps(d) of the cell
+    centres, the tangential part as F_t(alpha) delta_eps(d) t(alpha) at the faces. Both tend
+    to the continuum surface force delta_eps(d) F(alpha), and the normal part is "balanced"
+    (Francois et al. 2006): a uniform normal force, such as a circle's tension, is exactly a
+    discrete gradient, which the projection removes to rounding for a uniform viscosity.
+    """
 
     grid: Grid
     n_points: int
     spacing: float  # ds = L / N
-    spread_u: sp.csr_matrix  # (ny nx, N): F_x -> f at the u faces
-    spread_v: sp.csr_matrix  # ((ny - 1) nx, N): F_y -> f at the interior v faces
+    normal: tuple[Array, Array]  # at the points
+    tangent: tuple[Array, Array]
+    normal_u: sp.csr_matrix  # (ny nx, N): F_n -> f at the u faces
+    normal_v: sp.csr_matrix  # ((ny - 1) nx, N): F_n -> f at the interior v faces
+    tangent_u: sp.csr_matrix  # F_t -> f at the u faces
+    tangent_v: sp.csr_matrix
 
     @classmethod
     def on(cls, grid: Grid, x: Array, y: Array) -> SurfaceForce:
         """The operators for the membrane through the points (x, y), equal in arclength."""
         n = x.size
-        curve = ClosedCurve(x, y)
-        eps = DELTA_HALF_WIDTH * grid.h
-        fine = curve.evaluate(2 * np.pi * np.arange(8 * n) / (8 * n))[0]
-        mats = []
-        for (qx, qy), rows in ((grid.u_points, grid.ny * grid.nx),
-                               ((grid.v_points[0][1:-1], grid.v_points[1][1:-1]),
-                                (grid.ny - 1) * grid.nx)):
-            index, weights = _band(curve, qx, qy, eps, n, fine)
-            coo = sp.coo_matrix((weights.ravel(), (np.repeat(index, n),
-                                                   np.tile(np.arange(n), index.size))),
-                                shape=(rows, n))
-            mats.append(coo.tocsr())
-        return cls(grid, n, float(Curve.from_points(x, y).length) / n, mats[0], mats[1])
+        h = grid.h
+        eps = DELTA_HALF_WIDTH * h
+        sampled = _Sampled.of(ClosedCurve(x, y), 8 * n)
+        nodes = 2 * np.pi * np.arange(n) / n
+        # The fine sample is within ~h/8 of every curve point: a margin of a cell suffices.
+        reach = eps + 1.5 * h
+        xc, yc = grid.centres
+        _, _, d_c, _ = sampled.signed_distance(xc.ravel(), yc.ravel(), reach)
+        heaviside = smoothed_heaviside(d_c, eps).reshape(xc.shape)
+        grad_u = (heaviside - np.roll(heaviside, 1, axis=1)) / h
+        grad_v = (heaviside[1:] - heaviside[:-1]) / h
+        mats = {}
+        for name, (qx, qy), grad, comp in (
+            ("u", grid.u_points, grad_u, 0),
+            ("v", (grid.v_points[0][1:-1], grid.v_points[1][1:-1]), grad_v, 1),
+        ):
+            near, alpha, d, tangent = sampled.signed_distance(qx.ravel(), qy.ravel(), reach)
+            index = np.flatnonzero(near)
+            basis = cardinal(alpha[:, None] - nodes[None, :], n)
+            w_normal = grad.ravel()[index][:, None] * basis
+            w_tangent = (smoothed_delta(d[index], eps) * tangent[comp])[:, None] * basis
+            rows, cols = np.repeat(index, n), np.tile(np.arange(n), index.size)
+            shape = (qx.size, n)
+            mats[f"normal_{name}"] = sp.csr_matrix((w_normal.ravel(), (rows, cols)), shape)
+            mats[f"tangent_{name}"] = sp.csr_matrix((w_tangent.ravel(), (rows, cols)), shape)
+        c = Curve.from_points(x, y)
+        return cls(grid, n, float(c.length) / n, c.normal, c.tangent, **mats)
 
     def spread(self, fx: Array, fy: Array) -> tuple[Array, Array]:
         """Face forces (u faces (ny, nx), interior v faces (ny - 1, nx)) from F (N,) each."""
         g = self.grid
-        return ((self.spread_u @ fx).reshape(g.ny, g.nx),
-                (self.spread_v @ fy).reshape(g.ny - 1, g.nx))
+        (nx, ny), (tx, ty) = self.normal, self.tangent
+        fn, ft = nx * fx + ny * fy, tx * fx + ty * fy
+        return ((self.normal_u @ fn + self.tangent_u @ ft).reshape(g.ny, g.nx),
+                (self.normal_v @ fn + self.tangent_v @ ft).reshape(g.ny - 1, g.nx))
 
     def read(self, u: Array, v_interior: Array) -> tuple[Array, Array]:
         """Membrane velocity (N,) each from the face velocities (the adjoint of spread)."""
         scale = self.grid.h**2 / self.spacing
-        return (scale * (self.spread_u.T @ u.ravel()),
-                scale * (self.spread_v.T @ v_interior.ravel()))
+        uf, vf = u.ravel(), v_interior.ravel()
+        un = scale * (self.normal_u.T @ uf + self.normal_v.T @ vf)
+        ut = scale * (self.tangent_u.T @ uf + self.tangent_v.T @ vf)
+        (nx, ny), (tx, ty) = self.normal, self.tangent
+        return nx * un + tx * ut, ny * un + ty * ut
+
+
+def smoothed_heaviside(d: Array, eps: float) -> Array:
+    """0 for d < -eps, 1 for d > eps, (1 + d/eps + sin(pi d/eps)/pi)/2 between: the integral
+    of :func:`smoothed_delta`."""
+    with np.errstate(invalid="ignore"):
+        mid = 0.5 * (1.0 + d / eps + np.sin(np.pi * np.clip(d, -eps, eps) / eps) / np.pi)
+    return np.where(d < -eps, 0.0, np.where(d > eps, 1.0, mid))
