@@ -93,9 +93,17 @@ def time_step() -> None:
                                 output={"save_every": 5}))
         angles.append(steady(ds)[0])
         print(f"  dt {dt:g}: angle {angles[-1]:.6f}")
-    ratio = (angles[0] - angles[1]) / (angles[1] - angles[2])
-    print(f"  temporal order {np.log2(abs(ratio)):.2f}; dt 0.02 differs from the dt -> 0 limit"
-          f" by {(angles[1] - angles[2]) * (1 + 1 / (ratio - 1)):+.2e} rad")
+    # The differences do not fall like a power of dt: the semi-Lagrangian transport adds an
+    # interpolation error every step, O(h^4 / dt) per unit time, against the scheme's O(dt).
+    print(f"  differences from dt 0.02: {angles[0] - angles[1]:+.2e} (dt 0.04), "
+          f"{angles[2] - angles[1]:+.2e} (dt 0.01) rad")
+    fine = [steady(simulate(name, config("levelset", {"reduced_area": 0.9},
+                                         {"t_end": 6.0, "dt": dt},
+                                         levelset={"cells": 128, "box": [8.0, 8.0]},
+                                         output={"save_every": 5}))[0])[0]
+            for name, dt in (("tt_ra0.9_n128_box8", 0.02), ("dt_ra0.9_n128_0.01", 0.01))]
+    print(f"  128^2: dt 0.02 angle {fine[0]:.6f}, dt 0.01 {fine[1]:.6f}, difference "
+          f"{fine[1] - fine[0]:+.2e} rad")
 
 
 def reynolds() -> None:
@@ -128,14 +136,19 @@ def relaxation() -> None:
 def tumbling() -> None:
     print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40")
     for engine, lams, extra in (("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}),
-                                ("levelset", (4.0, 5.0), {"levelset": {"cells": 64}})):
+                                ("levelset", (4.0, 5.0),
+                                 {"levelset": {"cells": 64, "filter_cells": 6.0,
+                                               "reinit_every": 5}})):
         for lam in lams:
             ds, _ = simulate(f"lam_{engine}_{lam:g}", config(
                 engine, {"reduced_area": 0.8, "viscosity_ratio": lam},
                 {"t_end": 40.0, "dt": 0.02}, output={"save_every": 10}, **extra))
-            s = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.5)
-            print(f"  {engine}, lambda {lam:g}: {s.regime}, final angle "
-                  f"{float(ds['inclination_angle'][-1]):.4f}, status {ds.attrs['status']}")
+            # A uniform membrane either tank-treads (the angle settles) or tumbles (it
+            # passes -pi/2); near the threshold both are slow, so the test is the angle.
+            phi = ds["inclination_angle"].values
+            motion = "tumbles" if phi.min() < -np.pi / 2 else "tank-treads"
+            print(f"  {engine}, lambda {lam:g}: {motion}, final angle {phi[-1]:.4f}, "
+                  f"status {ds.attrs['status']}")
 
 
 def figures() -> None:

@@ -182,6 +182,7 @@ class LevelSet(BaseModel):
     box: tuple[Float, Float] = (8.0, 8.0)
     reynolds: Float = Field(default=1e-3, ge=0.0, le=100.0)
     reinit_every: Int = Field(default=10, ge=1)
+    filter_cells: Float = Field(default=4.0, ge=0.0, le=16.0)  # shortest interface wavelength
     fields_every: Int = Field(default=0, ge=0)  # steps between saved grid fields; 0: none
     linear_tol: Float = Field(default=1e-9, ge=1e-13, le=1e-4)  # GMRES relative residual
 

@@ -131,8 +131,35 @@ def distance_jet(grid: NodeGrid, curve: ClosedCurve, sign: Array | None = None) 
     return Jet(*(a.reshape(x.shape) for a in (phi, phi_x, phi_y, phi_xy)))
 
 
-def reinitialise(grid: NodeGrid, jet: Jet, contour_points: int | None = None) -> Jet:
-    """The jet of the signed distance to the current zero set (module docstring)."""
+def low_pass(x: Array, y: Array, cutoff: float) -> tuple[Array, Array]:
+    """Equal-arclength samples of a closed curve with the Fourier modes k of wavelength
+    L/k below ``cutoff`` removed, smoothly: weights exp(-36 (k/k_c)^16), k_c = L/cutoff."""
+    n = x.size
+    length = float(np.sum(np.hypot(np.diff(x, append=x[:1]), np.diff(y, append=y[:1]))))
+    k = np.arange(n // 2 + 1) / max(length / cutoff, 1.0)
+    weights = np.exp(-36.0 * k**16)
+    f = np.fft.rfft(np.stack([x, y]), axis=-1) * weights
+    out = np.fft.irfft(f, n=n, axis=-1)
+    return out[0], out[1]
+
+
+#: Shortest wavelength kept on the interface at reinitialisation, in cells (the default of
+#: ``levelset.filter_cells``).
+FILTER_CELLS = 4.0
+
+
+def reinitialise(grid: NodeGrid, jet: Jet, contour_points: int | None = None,
+                 filter_cells: float = FILTER_CELLS) -> Jet:
+    """The jet of the signed distance to the current zero set (module docstring), with the
+    zero set's wavelengths below ``filter_cells`` cells removed (:func:`low_pass`; 0: none).
+
+    The surface force is spread over four cells, so the flow cannot act on shorter
+    wiggles of the interface, which the transport's interpolation errors seed every
+    step: unfiltered, they grew over a few hundred steps until the run failed.
+    """
     n = contour_points or 4 * max(grid.nx, grid.ny)
-    curve = ClosedCurve(*zero_contour(grid, jet, n))
+    x, y = zero_contour(grid, jet, n)
+    if filter_cells > 0:
+        x, y = low_pass(x, y, filter_cells * grid.h)
+    curve = ClosedCurve(x, y)
     return distance_jet(grid, curve, np.where(jet.phi < 0, -1.0, 1.0))

@@ -261,7 +261,8 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
                                                 velocity, dt), strict=True))
         state.step += 1
         if state.step % ls.reinit_every == 0:
-            state.jets["phi"] = reinitialise(nodes, state.jets["phi"])
+            state.jets["phi"] = reinitialise(nodes, state.jets["phi"],
+                                             filter_cells=ls.filter_cells)
             for name in ("cos", "sin"):
                 state.jets[name] = extend(nodes, state.jets["phi"], state.jets[name])
         if checkpoint is not None and state.step % num.checkpoint_every == 0:
