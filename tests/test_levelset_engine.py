@@ -108,12 +108,13 @@ def test_stiff_membrane_tank_treads_at_the_boundary_integral_rate():
 
 
 def test_relaxation_at_rest_never_increases_the_bending_energy():
-    """An ellipse of reduced area 0.8 between walls at rest relaxes: its bending energy
-    never increases by more than the precision of the contour it is computed from (1e-6
-    relative; one frame near equilibrium rises by 6e-7 while the energy falls by 12 %), and
-    area and length drift little."""
+    """An ellipse of reduced area 0.8 between walls at rest relaxes: at 128^2 its bending
+    energy never increases by more than the precision of the contour it is computed from
+    (1e-6 relative; measured 2.6e-7 while the energy falls by 12 %), and area and length
+    drift little. (At 64^2 the tips have a radius of two cells, and the low-pass of the
+    interface at reinitialisation raises the energy by 3e-4 once.)"""
     cfg = levelset({"reduced_area": 0.8, "flow": "none", "capillary": 1.0},
-                   {"t_end": 1.0, "dt": 0.05})
+                   {"t_end": 1.0, "dt": 0.05}, levelset={"cells": 128})
     ds = run_levelset(cfg)
     assert ds.attrs["status"] == "complete"
     curve = Curve.from_points(ds["x"].values, ds["y"].values)

@@ -149,3 +149,21 @@ def test_material_label_is_extended_along_normals():
     orders = np.log2(errors[:-1] / errors[1:])
     print("extension errors", errors.tolist(), "orders", orders.tolist())
     assert np.all(orders[:, 0] > 3.5) and np.all(orders[:, 1] > 2.5) and orders[-1, 2] > 2.0
+
+
+def test_low_pass_keeps_resolved_modes_and_removes_sub_stencil_wiggles():
+    """The interface filter of reinitialisation: a mode of wavelength 2.5 cutoffs is kept to
+    1e-6, one of 0.8 cutoff is removed to 1e-9 (weights exp(-36 (k/k_c)^36))."""
+    from mcvesicle.engines.levelset.reinit import low_pass
+
+    t = 2 * np.pi * np.arange(512) / 512
+    radius = 1 + 0.1 * np.cos(3 * t)
+    smooth_x, smooth_y = radius * np.cos(t), radius * np.sin(t)
+    length = float(np.sum(np.hypot(np.diff(smooth_x, append=smooth_x[:1]),
+                                   np.diff(smooth_y, append=smooth_y[:1]))))
+    cutoff = length / 7.5  # mode 3 has wavelength 2.5 cutoffs
+    x, y = low_pass(smooth_x, smooth_y, cutoff)
+    assert max(np.abs(x - smooth_x).max(), np.abs(y - smooth_y).max()) < 1e-6
+    wiggle = 1e-3 * np.cos(10 * t)  # wavelength 0.75 cutoffs
+    x, y = low_pass(smooth_x + wiggle, smooth_y, cutoff)
+    assert np.abs(x - smooth_x).max() < 1e-9

@@ -133,11 +133,12 @@ def distance_jet(grid: NodeGrid, curve: ClosedCurve, sign: Array | None = None) 
 
 def low_pass(x: Array, y: Array, cutoff: float) -> tuple[Array, Array]:
     """Equal-arclength samples of a closed curve with the Fourier modes k of wavelength
-    L/k below ``cutoff`` removed, smoothly: weights exp(-36 (k/k_c)^16), k_c = L/cutoff."""
+    L/k below ``cutoff`` removed, with the weights exp(-36 (k/k_c)^36), k_c = L/cutoff (the
+    modes below 0.8 k_c are changed by about 1 %, those above k_c damped by e^-36)."""
     n = x.size
     length = float(np.sum(np.hypot(np.diff(x, append=x[:1]), np.diff(y, append=y[:1]))))
     k = np.arange(n // 2 + 1) / max(length / cutoff, 1.0)
-    weights = np.exp(-36.0 * k**16)
+    weights = np.exp(-36.0 * k**36)
     f = np.fft.rfft(np.stack([x, y]), axis=-1) * weights
     out = np.fft.irfft(f, n=n, axis=-1)
     return out[0], out[1]
