@@ -411,13 +411,9 @@ def test_a_run_that_raises_fails_alone(cluster, tmp_path, batch):
     assert progress.calls[0] == (4, 0, 2) and progress.calls[-1] == (4, 2, 0)
 
 
-def test_killed_bim_task_resumes_from_its_checkpoint(cluster, tmp_path):
-    """A BIM task killed mid-run leaves a checkpoint; the next invocation continues from it
-    and stores a trajectory bitwise equal to an uninterrupted run."""
-    base = {"engine": "bim", "physics": {"reduced_area": 0.9, "capillary": 1.0},
-            "numerics": {"t_end": 8.0, "dt": 0.01, "points": 64, "checkpoint_every": 50}}
-    spec = parse_sweep(_spec({"physics.viscosity_ratio": [2.0]}, base=base))
-    config = spec.points()[0][1]
+def _kill_task_after_its_first_checkpoint(config, tmp_path, wait: float) -> Path:
+    """Run one sweep task in a subprocess and SIGKILL it once its checkpoint exists;
+    return the run's file path (not written)."""
     target = run_path(tmp_path, run_id(config))
     code = (
         "import sys, json\n"
@@ -427,12 +423,23 @@ def test_killed_bim_task_resumes_from_its_checkpoint(cluster, tmp_path):
     task = [[config.to_toml()], [str(target)], str(target.with_suffix(".ckpt"))]
     target.parent.mkdir(parents=True)
     proc = subprocess.Popen([sys.executable, "-c", code, json.dumps(task)])
-    deadline = time.monotonic() + 60
+    deadline = time.monotonic() + wait
     while not target.with_suffix(".ckpt").exists() and time.monotonic() < deadline:
         time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait(timeout=30)
     assert target.with_suffix(".ckpt").exists() and not target.exists()
+    return target
+
+
+def test_killed_bim_task_resumes_from_its_checkpoint(cluster, tmp_path):
+    """A BIM task killed mid-run leaves a checkpoint; the next invocation continues from it
+    and stores a trajectory bitwise equal to an uninterrupted run."""
+    base = {"engine": "bim", "physics": {"reduced_area": 0.9, "capillary": 1.0},
+            "numerics": {"t_end": 8.0, "dt": 0.01, "points": 64, "checkpoint_every": 50}}
+    spec = parse_sweep(_spec({"physics.viscosity_ratio": [2.0]}, base=base))
+    config = spec.points()[0][1]
+    target = _kill_task_after_its_first_checkpoint(config, tmp_path, 60)
     summary = run_sweep(spec, tmp_path, scheduler=cluster.scheduler_address)
     assert list(summary["status"].values) == ["complete"]
     direct = run(config)
@@ -450,21 +457,7 @@ def test_levelset_sweep_resumes_a_killed_run_bitwise(cluster, tmp_path):
             "numerics": {"t_end": 0.5, "dt": 0.02, "checkpoint_every": 2}}
     spec = parse_sweep(_spec({"physics.viscosity_ratio": [1.0, 2.0]}, base=base))
     config = spec.points()[0][1]
-    target = run_path(tmp_path, run_id(config))
-    code = (
-        "import sys, json\n"
-        "from mcvesicle.sweep.tasks import Task, run_task\n"
-        "run_task(Task(*json.loads(sys.argv[1])))\n"
-    )
-    task = [[config.to_toml()], [str(target)], str(target.with_suffix(".ckpt"))]
-    target.parent.mkdir(parents=True)
-    proc = subprocess.Popen([sys.executable, "-c", code, json.dumps(task)])
-    deadline = time.monotonic() + 120
-    while not target.with_suffix(".ckpt").exists() and time.monotonic() < deadline:
-        time.sleep(0.01)
-    proc.send_signal(signal.SIGKILL)
-    proc.wait(timeout=30)
-    assert target.with_suffix(".ckpt").exists() and not target.exists()
+    target = _kill_task_after_its_first_checkpoint(config, tmp_path, 120)
     summary = run_sweep(spec, tmp_path, scheduler=cluster.scheduler_address)
     assert list(summary["status"].values) == ["complete"] * 2
     for row, (_, cfg) in enumerate(spec.points()):

@@ -17,6 +17,7 @@ import uuid
 from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -34,6 +35,7 @@ __all__ = [
     "is_complete",
     "make_trajectory",
     "read_trajectory",
+    "save_arrays_atomically",
     "write_trajectory",
 ]
 
@@ -259,6 +261,15 @@ def write_netcdf_atomically(ds: xr.Dataset, path: str | os.PathLike[str]) -> Pat
 def write_bytes_atomically(data: bytes, path: str | os.PathLike[str]) -> Path:
     """Write ``data`` to ``path`` atomically, as :func:`write_netcdf_atomically` does."""
     return _write_atomically(path, lambda tmp: tmp.write_bytes(data), ".tmp")
+
+
+def save_arrays_atomically(path: str | os.PathLike[str], **arrays: Any) -> Path:
+    """``numpy.savez`` of the arrays to ``path`` atomically (the engines' checkpoints)."""
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as fh:
+            np.savez(fh, **arrays)
+
+    return _write_atomically(path, write, ".tmp")
 
 
 def _write_atomically(path: str | os.PathLike[str], write: Callable[[Path], object],

@@ -14,7 +14,6 @@ uninterrupted one.
 from __future__ import annotations
 
 import contextlib
-import os
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -33,7 +32,7 @@ from ...geometry import (
     resample_equal_arclength,
     unwrap_inclination,
 )
-from ...io import make_trajectory
+from ...io import make_trajectory, save_arrays_atomically
 from .initial import initial_points
 from .krylov import FrozenLU
 from .solver import (
@@ -92,30 +91,25 @@ class _State:
 
     def save(self, path: Path) -> None:
         """Write atomically (temporary file, fsync, rename)."""
-        tmp = path.with_name(path.name + ".tmp")
         arrays: dict[str, Any] = {f"frozen_{n}": a for n, a in self.frozen.state().items()}
-        with open(tmp, "wb") as fh:
-            np.savez(
-                fh,
-                **arrays,
-                history0=self.history[0],
-                history1=self.history[1],
-                labels=self.labels,
-                stretch=self.stretch,
-                status=np.array(self.status),
-                stopped=np.array(self.stopped),
-                h_prev=self.h_prev,
-                step=self.step,
-                time=np.array(self.frames.time),
-                positions=np.stack(self.frames.positions),
-                tension=np.stack(self.frames.tension),
-                frame_labels=np.stack(self.frames.labels),
-                multiplier=self.multiplier,
-                solved=self.solved,
-            )
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        save_arrays_atomically(
+            path,
+            **arrays,
+            history0=self.history[0],
+            history1=self.history[1],
+            labels=self.labels,
+            stretch=self.stretch,
+            status=np.array(self.status),
+            stopped=np.array(self.stopped),
+            h_prev=self.h_prev,
+            step=self.step,
+            time=np.array(self.frames.time),
+            positions=np.stack(self.frames.positions),
+            tension=np.stack(self.frames.tension),
+            frame_labels=np.stack(self.frames.labels),
+            multiplier=self.multiplier,
+            solved=self.solved,
+        )
 
     @classmethod
     def load(cls, path: Path, k: int, n: int) -> _State:

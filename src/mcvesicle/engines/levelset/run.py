@@ -28,7 +28,6 @@ steps; a killed run resumes from it and ends bitwise as an uninterrupted one.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import partial
@@ -43,6 +42,7 @@ from threadpoolctl import threadpool_limits
 from ...config import Config
 from ...errors import DegenerateShapeError
 from ...geometry import Curve, interpolate_periodic, resample_equal_arclength
+from ...io import save_arrays_atomically
 from ..bim.initial import initial_points
 from ..bim.run import material_fields, trajectory
 from .contour import zero_contour
@@ -95,16 +95,11 @@ class _State:
         for name in ("positions", "tension", "labels", "phi", "u", "v"):
             values = getattr(f, name)
             arrays[f"frames_{name}"] = np.stack(values) if values else np.zeros((0,))
-        tmp = path.with_name(path.name + ".tmp")
-        with open(tmp, "wb") as fh:
-            p_force = self.flow.p_force if self.flow.p_force is not None else 0 * self.flow.p
-            np.savez(fh, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p, p_force=p_force,
-                     multiplier=self.multiplier, tension=self.tension, step=self.step,
-                     status=self.status,
-                     correction=self.correction)
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
+        p_force = self.flow.p_force if self.flow.p_force is not None else 0 * self.flow.p
+        save_arrays_atomically(path, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p,
+                               p_force=p_force, multiplier=self.multiplier,
+                               tension=self.tension, step=self.step, status=self.status,
+                               correction=self.correction)
 
     @classmethod
     def load(cls, path: Path, grid: Grid, n: int) -> _State:
