@@ -129,8 +129,8 @@ def test_relaxation_at_rest_never_increases_the_bending_energy():
 
 def test_tank_treading_agrees_with_the_boundary_integral_engine():
     """R_A = 0.9, lambda = 1, Ca = 10: the steady inclination angle and deformation at 64^2
-    in an 8 x 8 box against the boundary-integral engine (measured: 0.0042 rad and 4e-4;
-    the difference falls with the grid and the confinement, docs/levelset.md)."""
+    in an 8 x 8 box against the boundary-integral engine (measured at t = 6: 0.0033 rad, 3e-4;
+    most of the difference is the confinement by the walls, docs/levelset.md)."""
     cfg = levelset({"reduced_area": 0.9}, {"t_end": 4.0, "dt": 0.02},
                    levelset={"cells": 64, "fields_every": 100}, output={"save_every": 10})
     ds = run_levelset(cfg)
