@@ -133,6 +133,17 @@ def relaxation() -> None:
           f"length drift {drift:.1e}; {wall:.0f} s ({wall / 400:.2f} s per step)")
 
 
+def contrast() -> None:
+    print("## Viscosity contrast, R_A 0.9, Ca 10, 64^2, t_end 6")
+    for lam in (2.0, 3.0):
+        physics = {"reduced_area": 0.9, "viscosity_ratio": lam}
+        ref, _ = simulate(f"bim_ra0.9_lam{lam:g}", config("bim", physics, {"t_end": 6.0}))
+        ds, _ = simulate(f"lam_ra0.9_{lam:g}_n64", config(
+            "levelset", physics, {"t_end": 6.0, "dt": 0.02}, output={"save_every": 10}))
+        print(f"  lambda {lam:g}: angle {steady(ds)[0]:.4f} (BIM {steady(ref)[0]:.4f}, "
+              f"{steady(ds)[0] - steady(ref)[0]:+.4f}), status {ds.attrs['status']}")
+
+
 def tumbling() -> None:
     print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40")
     for engine, lams, extra in (("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}),
@@ -179,7 +190,8 @@ def figures() -> None:
 
 
 STUDIES = {"tank_treading": tank_treading, "time_step": time_step, "reynolds": reynolds,
-           "relaxation": relaxation, "figures": figures, "tumbling": tumbling}
+           "relaxation": relaxation, "figures": figures, "contrast": contrast,
+           "tumbling": tumbling}
 
 if __name__ == "__main__":
     OUT.mkdir(parents=True, exist_ok=True)
