@@ -54,6 +54,28 @@ def steady(ds: xr.Dataset) -> tuple[float, float]:
     return float(ds["inclination_angle"][-1]), float(ds["deformation"][-1])
 
 
+def viscous_solver() -> None:
+    print("## Viscous solve: CG iterations to 1e-10 and seconds, a disc of viscosity lambda "
+          "(radius 1) in the 8 x 8 box, Re/dt = 0.05")
+    from mcvesicle.engines.levelset.fluid import Grid, ViscousSolver
+
+    for cells in (64, 128, 256):
+        grid = Grid(cells, cells, 8.0)
+        xc, yc = grid.centres
+        for lam in (1.0, 2.0, 4.0, 10.0):
+            mu = np.where((xc - 4) ** 2 + yc**2 < 1, lam, 1.0)
+            row = []
+            for kind in ("fft", "amg"):
+                solver = ViscousSolver(grid, mu, 0.05, preconditioner=kind)
+                rng = np.random.default_rng(0)
+                start = time.perf_counter()
+                solver.solve(rng.standard_normal((cells, cells)),
+                             rng.standard_normal((cells - 1, cells)), -4.0, 4.0,
+                             (np.zeros((cells, cells)), np.zeros((cells - 1, cells))))
+                row.append(f"{kind} {solver.iterations} ({time.perf_counter() - start:.3f} s)")
+            print(f"  {cells}^2, lambda {lam:g}: " + ", ".join(row))
+
+
 def tank_treading() -> None:
     print("## Tank-treading, lambda 1, Ca 10, t_end 6 (dt 0.02), against the BIM (N 64)")
     for ra in (0.9, 0.8):
@@ -189,7 +211,8 @@ def figures() -> None:
                   f"{wall:.0f} s")
 
 
-STUDIES = {"tank_treading": tank_treading, "time_step": time_step, "reynolds": reynolds,
+STUDIES = {"viscous_solver": viscous_solver, "tank_treading": tank_treading,
+           "time_step": time_step, "reynolds": reynolds,
            "relaxation": relaxation, "figures": figures, "contrast": contrast,
            "tumbling": tumbling}
 

@@ -171,9 +171,9 @@ class ViscousSolver:
     the wall values of u enter the right-hand side. Solved by conjugate gradients,
     preconditioned by :class:`LaplacianPreconditioner` (``"fft"``, the default) or by
     smoothed-aggregation AMG (``"amg"``, pyamg). Measured to 1e-10 on a disc of viscosity
-    lambda in a 8 x 8 box: 8, 18, 26 and 41 iterations for lambda = 1, 2, 4 and 10 at every
-    grid from 64^2 to 256^2 with the fast preconditioner, 66 to 279 growing with the grid
-    with AMG (10 to 60 times slower; docs/levelset.md).
+    lambda in a 8 x 8 box: 8, 17-18, 26-27 and 41-42 iterations for lambda = 1, 2, 4 and 10 on
+    every grid from 64^2 to 256^2 with the fast preconditioner, 66 to 279 growing with the grid
+    with AMG (7 to 120 times slower; docs/levelset.md).
     """
 
     def __init__(self, grid: Grid, mu: Array, mass: float, tol: float = 1e-10,

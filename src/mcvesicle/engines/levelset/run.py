@@ -14,10 +14,10 @@ A step from t_n to t_n + dt:
 4. :func:`.coupling.coupled_step` solves the flow, the new membrane positions and the
    tension together (bending implicit, inextensibility a Lagrange multiplier);
 5. the level set and the label jets are advected by the new velocity field
-   (:func:`.jet.advect`, semi-Lagrangian and third order in space); every
-   ``levelset.reinit_every`` steps the level set is reset to the signed distance
-   (:func:`.reinit.reinitialise`) and the labels are extended along normals
-   (:func:`.material.extend`).
+   (:func:`.jet.advect_all`, semi-Lagrangian and third order in space); every
+   ``levelset.reinit_every`` steps the level set is reset to the signed distance of its
+   low-passed zero set (:func:`.reinit.reinitialise`, ``levelset.filter_cells``) and the
+   labels are extended along normals (:func:`.material.extend`).
 
 The scheme is first order in time (SBDF1). A monitor checks the area before correction and
 the length against their initial values, the finiteness of the state and the convergence of
@@ -116,10 +116,8 @@ class _State:
             frames.correction = [float(c) for c in frames.correction]
             frames.field_time = [float(t) for t in frames.field_time]
             flow = FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy(), d["p_force"].copy())
-            return cls(jets, flow,
-                       d["multiplier"].copy(), d["tension"].copy(), int(d["step"]),
-                       str(d["status"]),
-                       float(d["correction"]), frames)
+            return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(),
+                       int(d["step"]), str(d["status"]), float(d["correction"]), frames)
 
 
 @dataclass(frozen=True)
