@@ -167,8 +167,21 @@ def fig3a() -> None:
               f"difference from the theory {rms:.3f} rad, area drift {drift(full, 'area'):.1e}")
 
 
+def first_order_stiff() -> None:
+    print("## SBDF1 against SBDF2 in the Fig. 3a case (Ca 0.01, R_A 0.998), N 64, t to 4 pi")
+    paper = {"eps": 0.01, "Q": 3.0, "C": 1.0, "lambda": 1.0, "M": 2, "kappa_bar_over_C": 0.8}
+    for order, dt in ((1, 0.02), (1, 0.01), (1, 0.005), (2, 0.01)):
+        ds = run_bim(parse_config({"engine": "bim", "paper": paper, "output": {"save_every": 10},
+                                   "numerics": {"points": 64, "dt": dt, "t_end": 4 * np.pi,
+                                                "order": order}}))
+        t = ds["time"].values
+        rate = np.polyfit(t, ds["material_phase"].values, 1)[0]
+        print(f"SBDF{order}, dt {dt:g}: tank-treading rate {rate:.3f}, min angle "
+              f"{float(ds['inclination_angle'].min()):.3f}, {ds.attrs['status']}")
+
+
 if __name__ == "__main__":
     with threadpool_limits(1):
         for part in (conservation, linear_solver, spectral_filter, temporal_order,
-                     closed_forms, fig3a, critical_lambda):
+                     closed_forms, fig3a, critical_lambda, first_order_stiff):
             part()
