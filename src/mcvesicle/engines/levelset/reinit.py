@@ -19,6 +19,8 @@ circle) have no unique closest point; their value is right, their gradient arbit
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from numpy.typing import NDArray
 from scipy.spatial import cKDTree
@@ -27,6 +29,26 @@ from .contour import zero_contour
 from .jet import Jet, NodeGrid, jet_of
 
 Array = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class CurveSample:
+    """Points (m, 2) on a counter-clockwise curve, their slopes X' (m, 2) and a k-d tree:
+    the cheap stand-in for the closest point far from the curve."""
+
+    points: Array
+    slopes: Array
+    tree: cKDTree
+
+    def nearest(self, q: Array) -> tuple[Array, NDArray[np.intp], Array, Array]:
+        """For points q (m, 2): the distance to the nearest sample, its index, the offset
+        q - sample (m, 2) and the side, +1 outside and -1 inside (from the outward normal
+        (y', -x') at the sample)."""
+        distance, index = self.tree.query(q)
+        offset = q - self.points[index]
+        slope = self.slopes[index]
+        cross = offset[:, 0] * slope[:, 1] - offset[:, 1] * slope[:, 0]
+        return distance, index, offset, np.where(cross < 0, -1.0, 1.0)
 
 
 class ClosedCurve:
@@ -44,6 +66,11 @@ class ClosedCurve:
         self._coef = np.concatenate([c, c * 1j * k, -c * k * k]).T  # (N/2 + 1, 6)
         self.samples = np.stack([x, y], axis=-1)
         self.tree = cKDTree(self.samples)
+
+    def sample(self, m: int) -> CurveSample:
+        """m points equispaced in the parameter, with their slopes and a k-d tree."""
+        p, dp, _ = self.evaluate(2 * np.pi * np.arange(m) / m)
+        return CurveSample(p.T, dp.T, cKDTree(p.T))
 
     def evaluate(self, alpha: Array) -> tuple[Array, Array, Array]:
         """X, X', X'' at the parameters alpha, each (2, m).
@@ -106,12 +133,9 @@ def distance_jet(grid: NodeGrid, curve: ClosedCurve, sign: Array | None = None) 
     x, y = grid.nodes()
     eps = 1e-3 * grid.h
     q = np.stack([x.ravel(), y.ravel()], axis=-1)
-    d_sample, index = curve.tree.query(q)
-    n = curve.samples.shape[0]
-    _, dp, _ = curve.evaluate(2 * np.pi * np.arange(n) / n)
-    rel = q - curve.samples[index]
-    side = np.sign(rel[:, 0] * dp[1, index] - rel[:, 1] * dp[0, index])
-    side = np.where(side < 0, -1.0, 1.0) if sign is None else sign.ravel()
+    d_sample, _, rel, side = curve.sample(curve.samples.shape[0]).nearest(q)
+    if sign is not None:
+        side = sign.ravel()
     near = d_sample < BAND_CELLS * grid.h
     d_far = np.maximum(d_sample, 1e-300)
     phi = side * d_sample

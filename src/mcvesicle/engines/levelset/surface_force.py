@@ -3,20 +3,23 @@
 The membrane is the zero set of the level set, sampled at N points X_j equally spaced in
 arclength (spacing ds = L/N). A force density F (per unit length) known at the points is
 the trigonometric interpolant F(alpha) = sum_j C_j(alpha) F_j, with the cardinal functions
-C_j(alpha) = sin(N (alpha - alpha_j)/2) cot((alpha - alpha_j)/2) / N. The continuum surface
-force (Brackbill, Kothe & Zemach 1992) spreads it over a band of the grid,
+C_j(alpha) = sin(N (alpha - alpha_j)/2) cot((alpha - alpha_j)/2) / N, extended off the
+membrane constant along normals (alpha(x) the parameter of the closest point, d(x) the
+signed distance). The continuum surface force (Brackbill, Kothe & Zemach 1992)
+f = delta_eps(d) F(alpha) is spread in two parts, with the cosine delta
+delta_eps(d) = (1 + cos(pi d / eps)) / (2 eps) on |d| < eps, eps = 2 h, and its integral,
+the smoothed Heaviside H_eps:
 
-    f(x) = delta_eps(d(x)) F(alpha(x)),
+    f = F_n(alpha) grad_h H_eps(d) + F_t(alpha) delta_eps(d) t(alpha),
 
-with d the signed distance to the membrane, alpha(x) the parameter of the closest point
-(so F is extended constant along normals, like the material label), and the cosine delta
-delta_eps(d) = (1 + cos(pi d / eps)) / (2 eps) for |d| < eps, eps = 2 h, whose samples at
-spacing h sum to exactly 1/h. It is evaluated at the u faces (x component) and the
-interior v faces (y component).
+F_n, F_t the normal and tangential components and grad_h the MAC gradient of H_eps at the
+cell centres: the normal part tends to F_n delta_eps n and is a discrete gradient when F_n
+is uniform ("balanced force", see :class:`SurfaceForce`). It is evaluated at the u faces (x
+component) and the interior v faces (y component).
 
 The membrane velocity is read back with the adjoint of the same weights,
 
-    U_j = (h^2 / ds) sum_faces delta_eps(d) C_j(alpha) u(face),
+    U_j = (h^2 / ds) sum_faces w_j(face) u(face),
 
 a band average that tends to u(X_j) for a smooth field (the sum is a quadrature of
 int u C_j ds / ds, and int C_j C_k ds = ds delta_jk). Being adjoint, spreading and reading
@@ -30,11 +33,10 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from ...geometry import Curve
 from .fluid import Grid
-from .reinit import ClosedCurve
+from .reinit import ClosedCurve, CurveSample
 
 Array = NDArray[np.float64]
 
@@ -56,36 +58,18 @@ def smoothed_delta(d: Array, eps: float) -> Array:
     return np.where(np.abs(d) < eps, (1.0 + np.cos(np.pi * d / eps)) / (2.0 * eps), 0.0)
 
 
-@dataclass(frozen=True)
-class _Sampled:
-    """A fine sample of the curve (points and derivatives, (2, M)) with its k-d tree."""
-
-    curve: ClosedCurve
-    points: Array
-    slopes: Array
-    tree: cKDTree
-
-    @classmethod
-    def of(cls, curve: ClosedCurve, m: int) -> _Sampled:
-        p, dp, _ = curve.evaluate(2 * np.pi * np.arange(m) / m)
-        return cls(curve, p, dp, cKDTree(p.T))
-
-    def signed_distance(self, qx: Array, qy: Array, reach: float
-                        ) -> tuple[NDArray[np.bool_], Array, Array, Array]:
-        """For flat points: which are within ``reach`` of the curve, and for those the
-        closest-point parameter alpha, the signed distance d (outside positive) and the unit
-        tangent (2, m) there; farther points get only their side, as d = +-inf."""
-        q = np.stack([qx, qy], axis=-1)
-        near_d, index = self.tree.query(q)
-        near = near_d < reach
-        alpha, p, normal = self.curve.project(qx[near], qy[near])
-        d = np.empty(qx.size)
-        d[near] = (qx[near] - p[0]) * normal[0] + (qy[near] - p[1]) * normal[1]
-        far = ~near
-        rel = q[far] - self.points[:, index[far]].T  # the side from the sample's normal
-        slope = self.slopes[:, index[far]]
-        d[far] = np.where(rel[:, 0] * slope[1] - rel[:, 1] * slope[0] < 0, -np.inf, np.inf)
-        return near, alpha, d, np.stack([-normal[1], normal[0]])
+def _signed_distance(curve: ClosedCurve, sample: CurveSample, qx: Array, qy: Array,
+                     reach: float) -> tuple[NDArray[np.bool_], Array, Array, Array]:
+    """For flat points: which are within ``reach`` of the curve, and for those the
+    closest-point parameter alpha, the signed distance d (outside positive) and the unit
+    tangent (2, m) there; farther points get only their side, as d = +-inf."""
+    q = np.stack([qx, qy], axis=-1)
+    near_d, _, _, side = sample.nearest(q)
+    near = near_d < reach
+    alpha, p, normal = curve.project(qx[near], qy[near])
+    d = side * np.inf
+    d[near] = (qx[near] - p[0]) * normal[0] + (qy[near] - p[1]) * normal[1]
+    return near, alpha, d, np.stack([-normal[1], normal[0]])
 
 
 @dataclass(frozen=True)
@@ -117,12 +101,13 @@ class SurfaceForce:
         n = x.size
         h = grid.h
         eps = DELTA_HALF_WIDTH * h
-        sampled = _Sampled.of(ClosedCurve(x, y), 8 * n)
+        curve = ClosedCurve(x, y)
+        sample = curve.sample(8 * n)
         nodes = 2 * np.pi * np.arange(n) / n
         # The fine sample is within ~h/8 of every curve point: a margin of a cell suffices.
         reach = eps + 1.5 * h
         xc, yc = grid.centres
-        _, _, d_c, _ = sampled.signed_distance(xc.ravel(), yc.ravel(), reach)
+        _, _, d_c, _ = _signed_distance(curve, sample, xc.ravel(), yc.ravel(), reach)
         heaviside = smoothed_heaviside(d_c, eps).reshape(xc.shape)
         grad_u = (heaviside - np.roll(heaviside, 1, axis=1)) / h
         grad_v = (heaviside[1:] - heaviside[:-1]) / h
@@ -131,7 +116,8 @@ class SurfaceForce:
             ("u", grid.u_points, grad_u, 0),
             ("v", (grid.v_points[0][1:-1], grid.v_points[1][1:-1]), grad_v, 1),
         ):
-            near, alpha, d, tangent = sampled.signed_distance(qx.ravel(), qy.ravel(), reach)
+            near, alpha, d, tangent = _signed_distance(curve, sample, qx.ravel(), qy.ravel(),
+                                                       reach)
             index = np.flatnonzero(near)
             basis = cardinal(alpha[:, None] - nodes[None, :], n)
             w_normal = grad.ravel()[index][:, None] * basis
