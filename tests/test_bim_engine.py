@@ -56,6 +56,18 @@ def test_initial_shape_has_exact_reduced_area_and_length():
         assert abs(float(ds["length"][0]) - 2 * np.pi) < 1e-12
 
 
+def test_ellipse_aspect_closed_form_against_a_sampled_ellipse():
+    """The closed form pi^2 q / (4 E(1 - q^2)^2) against 4 pi A / L^2 of the ellipse sampled
+    at 1024 points (trapezoidal rule, geometrically convergent): equal to rounding."""
+    from mcvesicle.engines.bim.initial import ellipse_aspect
+
+    t = 2 * np.pi * np.arange(1024) / 1024
+    for ra in (0.3, 0.65, 0.9, 0.999):
+        q = ellipse_aspect(ra)
+        assert abs(Curve.from_points(np.cos(t), q * np.sin(t)).reduced_area - ra) < 1e-14
+    assert ellipse_aspect(1.0) == 1.0
+
+
 def test_reduced_area_065_conserves_area_and_length():
     """Issue case: R_A 0.65, lambda 1, N 64, dt 0.01, t_end 10, second order (Ca = 10)."""
     cfg = bim({"reduced_area": 0.65, "capillary": 10.0},

@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
+from scipy.special import ellipe
 
 from ...config import Config
 from ...geometry import (
@@ -18,13 +19,23 @@ Array = NDArray[np.float64]
 _FINE = 1024  # the shape is built on this many points, then sampled
 
 
-def _ellipse(reduced_area: float, inclination: float) -> tuple[Array, Array]:
-    t = 2.0 * np.pi * np.arange(_FINE) / _FINE
+def ellipse_aspect(reduced_area: float) -> float:
+    """Axis ratio q of the ellipse (cos t, q sin t) with the given reduced area.
 
-    def excess(aspect: float) -> float:
-        return float(Curve.from_points(np.cos(t), aspect * np.sin(t)).reduced_area) - reduced_area
+    In closed form, area pi q and perimeter 4 E(1 - q^2) (the complete elliptic integral of
+    the second kind), so R_A = pi^2 q / (4 E(1 - q^2)^2), solved for q to rounding.
+    """
+    if reduced_area >= 1.0:
+        return 1.0
 
-    aspect = 1.0 if reduced_area >= 1.0 else brentq(excess, 1e-4, 1.0, xtol=1e-15, rtol=1e-15)
+    def excess(q: float) -> float:
+        return float(np.pi**2 * q / (4.0 * ellipe(1.0 - q * q) ** 2)) - reduced_area
+
+    return float(brentq(excess, 1e-4, 1.0, xtol=1e-15, rtol=1e-15))
+
+
+def _ellipse(aspect: float, inclination: float, t: Array) -> tuple[Array, Array]:
+    """The ellipse (cos t, q sin t) turned by ``inclination``, at parameter values t."""
     x0, y0 = np.cos(t), aspect * np.sin(t)
     c, s = np.cos(inclination), np.sin(inclination)
     return c * x0 - s * y0, s * x0 + c * y0
@@ -50,16 +61,19 @@ def initial_points(config: Config, n: int | None = None) -> tuple[Array, Array, 
     reduced area, exactly up to rounding, and its centroid at ``initial.center``.
     """
     n = n or config.numerics.points
+    alpha = 2.0 * np.pi * np.arange(n) / n
+    fine_t = 2.0 * np.pi * np.arange(_FINE) / _FINE
     if config.initial.kind == "ellipse":
-        x, y = _ellipse(config.physics.reduced_area, config.initial.inclination)
+        aspect = ellipse_aspect(config.physics.reduced_area)
+        if config.numerics.spacing == "arclength":
+            fine = Curve.from_points(*_ellipse(aspect, 0.0, fine_t))
+            alpha = resample_equal_arclength(fine, n)
+        xs, ys = _ellipse(aspect, config.initial.inclination, alpha)  # evaluated exactly
     else:
         x, y = _modes(config)
-    fine = Curve.from_points(x, y)
-    if config.numerics.spacing == "arclength":
-        alpha = resample_equal_arclength(fine, n)
-    else:
-        alpha = 2.0 * np.pi * np.arange(n) / n
-    xs, ys = interpolate_periodic(x, alpha), interpolate_periodic(y, alpha)
+        if config.numerics.spacing == "arclength":
+            alpha = resample_equal_arclength(Curve.from_points(x, y), n)
+        xs, ys = interpolate_periodic(x, alpha), interpolate_periodic(y, alpha)
     curve = Curve.from_points(xs, ys)
     scale = 2.0 * np.pi / float(curve.length)
     cx, cy = curve.centroid
