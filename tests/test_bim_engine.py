@@ -158,6 +158,18 @@ def test_steady_angle_and_deformation_match_the_theory():
     assert np.all(slopes > 1.0)  # measured ~1.5 for both (O(eps^3))
 
 
+def test_steady_angle_with_viscosity_contrast_matches_the_theory():
+    """phieq at lambda = 3 (the theory's own lambda dependence, derived independently of the
+    double layer): the error falls faster than 1 - R_A (measured 1.1e-4, 1.2e-3, 3.3e-3 at
+    R_A 0.999, 0.995, 0.99; slope about 1.5)."""
+    excess = np.array([0.001, 0.005, 0.01])
+    errors = np.array([abs(float(run_bim(bim(
+        {"reduced_area": 1 - e, "viscosity_ratio": 3.0}, {"dt": 0.005, "t_end": 3.0}))[
+        "inclination_angle"][-1]) - steady_inclination(1 - e, 3.0)) for e in excess])
+    assert np.all(errors < 0.4 * excess)
+    assert np.all(np.diff(np.log(errors)) / np.diff(np.log(excess)) > 1.2)
+
+
 def test_angle_decreases_with_viscosity_ratio_and_tumbles_beyond_critical():
     phis = []
     for lam in (1.0, 2.0, 3.0):
