@@ -156,30 +156,35 @@ def relaxation() -> None:
 
 
 def contrast() -> None:
-    print("## Viscosity contrast, R_A 0.9, Ca 10, 64^2, t_end 6")
+    print("## Viscosity contrast, R_A 0.9, Ca 10, t_end 6")
     for lam in (2.0, 3.0):
         physics = {"reduced_area": 0.9, "viscosity_ratio": lam}
         ref, _ = simulate(f"bim_ra0.9_lam{lam:g}", config("bim", physics, {"t_end": 6.0}))
-        ds, _ = simulate(f"lam_ra0.9_{lam:g}_n64", config(
-            "levelset", physics, {"t_end": 6.0, "dt": 0.02}, output={"save_every": 10}))
-        print(f"  lambda {lam:g}: angle {steady(ds)[0]:.4f} (BIM {steady(ref)[0]:.4f}, "
-              f"{steady(ds)[0] - steady(ref)[0]:+.4f}), status {ds.attrs['status']}")
+        for cells, box in ((64, 8.0), (128, 8.0), (128, 16.0)):
+            suffix = "" if box == 8.0 else f"_box{box:g}"
+            ds, _ = simulate(f"lam_ra0.9_{lam:g}_n{cells}{suffix}", config(
+                "levelset", physics, {"t_end": 6.0, "dt": 0.02}, output={"save_every": 10},
+                levelset={"cells": cells, "box": [box, box]}))
+            print(f"  lambda {lam:g}, {cells}^2, box {box:g}: angle {steady(ds)[0]:.4f} (BIM "
+                  f"{steady(ref)[0]:.4f}, {steady(ds)[0] - steady(ref)[0]:+.4f}), status "
+                  f"{ds.attrs['status']}")
 
 
 def tumbling() -> None:
     print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40")
     for engine, lams, extra in (("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}),
-                                ("levelset", (4.0, 5.0),
-                                 {"levelset": {"cells": 64, "filter_cells": 6.0,
-                                               "reinit_every": 5}})):
+                                ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0),
+                                 {"levelset": {"cells": 128}})):
         for lam in lams:
-            ds, _ = simulate(f"lam_{engine}_{lam:g}", config(
+            name = f"lam_{engine}_{lam:g}" + ("_n128" if engine == "levelset" else "")
+            ds, _ = simulate(name, config(
                 engine, {"reduced_area": 0.8, "viscosity_ratio": lam},
                 {"t_end": 40.0, "dt": 0.02}, output={"save_every": 10}, **extra))
             # A uniform membrane either tank-treads (the angle settles) or tumbles (it
             # passes -pi/2); near the threshold both are slow, so the test is the angle.
             phi = ds["inclination_angle"].values
-            motion = "tumbles" if phi.min() < -np.pi / 2 else "tank-treads"
+            motion = ("tumbles" if phi.min() < -np.pi / 2 else "tank-treads"
+                      if ds.attrs["status"] == "complete" else "stopped before a flip")
             print(f"  {engine}, lambda {lam:g}: {motion}, final angle {phi[-1]:.4f}, "
                   f"status {ds.attrs['status']}")
 

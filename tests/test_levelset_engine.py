@@ -148,6 +148,22 @@ def test_tank_treading_agrees_with_the_boundary_integral_engine():
     assert np.isnan(ds["tension"].values[0]).all() and np.isfinite(ds["tension"].values[1:]).all()
 
 
+def test_viscosity_contrast_lowers_the_angle_as_the_boundary_integral_engine_does():
+    """R_A = 0.9, lambda = 3, Ca = 10, 64^2, t = 6: the angle falls from about 0.54 at
+    lambda = 1 to the BIM's 0.352, within the first-order error of the smoothed viscosity
+    (measured +0.033 here, +0.0076 at lambda = 2 on 128^2; docs/levelset.md)."""
+    physics = {"reduced_area": 0.9, "viscosity_ratio": 3.0}
+    ds = run_levelset(levelset(physics, {"t_end": 6.0, "dt": 0.02}, levelset={"cells": 64},
+                               output={"save_every": 50}))
+    ref = run_bim(parse_config({"engine": "bim", "physics": {**physics, "capillary": 10.0},
+                                "initial": {"kind": "ellipse"},
+                                "numerics": {"t_end": 6.0, "dt": 0.01}}))
+    assert ds.attrs["status"] == "complete"
+    angle, ref_angle = float(ds["inclination_angle"][-1]), float(ref["inclination_angle"][-1])
+    assert abs(angle - ref_angle) < 0.04, (angle, ref_angle)
+    assert abs(float(ds["deformation"][-1]) - float(ref["deformation"][-1])) < 1e-3
+
+
 def test_checkpoint_resume_is_bitwise(tmp_path):
     cfg = levelset({"reduced_area": 0.9}, {"t_end": 0.3, "dt": 0.02, "checkpoint_every": 4},
                    membrane={"bending": [{"mode": 2, "amplitude": 0.2}]},
