@@ -1,9 +1,9 @@
 """The level-set engine against the boundary-integral engine: the numbers of docs/levelset.md.
 
-Run: ``python benchmarks/levelset_validation.py [OUT_DIR] [--only NAME ...]`` (about two
-hours on one core, most of it the 256^2 runs). Every run is written to OUT_DIR (default
-``levelset_validation``) as a trajectory and skipped when it is there already, so an
-interrupted run of this script continues where it stopped. The tests in
+Run: ``python benchmarks/levelset_validation.py [OUT_DIR] [--only NAME ...]`` (about four
+hours on one core, most of it the 256^2 runs and the 128^2 runs to t = 40). Every run is
+written to OUT_DIR (default ``levelset_validation``) as a trajectory and skipped when it is
+there already, so an interrupted run of this script continues where it stopped. The tests in
 tests/test_levelset_engine.py assert bounds on the same quantities at 64^2.
 """
 
@@ -172,11 +172,13 @@ def contrast() -> None:
 
 def tumbling() -> None:
     print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40")
-    for engine, lams, extra in (("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}),
-                                ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0),
-                                 {"levelset": {"cells": 128}})):
+    stronger = {"cells": 128, "filter_cells": 6.0, "reinit_every": 5}
+    for engine, lams, extra, suffix in (
+            ("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}, ""),
+            ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128"),
+            ("levelset", (5.5, 6.0), {"levelset": stronger}, "_n128_r5f6")):
         for lam in lams:
-            name = f"lam_{engine}_{lam:g}" + ("_n128" if engine == "levelset" else "")
+            name = f"lam_{engine}_{lam:g}{suffix}"
             ds, _ = simulate(name, config(
                 engine, {"reduced_area": 0.8, "viscosity_ratio": lam},
                 {"t_end": 40.0, "dt": 0.02}, output={"save_every": 10}, **extra))
@@ -185,8 +187,8 @@ def tumbling() -> None:
             phi = ds["inclination_angle"].values
             motion = ("tumbles" if phi.min() < -np.pi / 2 else "tank-treads"
                       if ds.attrs["status"] == "complete" else "stopped before a flip")
-            print(f"  {engine}, lambda {lam:g}: {motion}, final angle {phi[-1]:.4f}, "
-                  f"status {ds.attrs['status']}")
+            print(f"  {engine}{suffix}, lambda {lam:g}: {motion}, final angle "
+                  f"{phi[-1]:.4f}, status {ds.attrs['status']}")
 
 
 def figures() -> None:

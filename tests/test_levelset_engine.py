@@ -150,8 +150,8 @@ def test_tank_treading_agrees_with_the_boundary_integral_engine():
 
 def test_viscosity_contrast_lowers_the_angle_as_the_boundary_integral_engine_does():
     """R_A = 0.9, lambda = 3, Ca = 10, 64^2, t = 6: the angle falls from about 0.54 at
-    lambda = 1 to the BIM's 0.352, within the first-order error of the smoothed viscosity
-    (measured +0.033 here, +0.0076 at lambda = 2 on 128^2; docs/levelset.md)."""
+    lambda = 1 to the BIM's 0.352, within the engine's measured contrast error (+0.033 here;
+    +0.023 on 128^2, first order at lambda = 2; docs/levelset.md)."""
     physics = {"reduced_area": 0.9, "viscosity_ratio": 3.0}
     ds = run_levelset(levelset(physics, {"t_end": 6.0, "dt": 0.02}, levelset={"cells": 64},
                                output={"save_every": 50}))

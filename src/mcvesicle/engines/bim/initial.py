@@ -62,10 +62,10 @@ def initial_points(config: Config, n: int | None = None) -> tuple[Array, Array, 
     """
     n = n or config.numerics.points
     alpha = 2.0 * np.pi * np.arange(n) / n
-    fine_t = 2.0 * np.pi * np.arange(_FINE) / _FINE
     if config.initial.kind == "ellipse":
         aspect = ellipse_aspect(config.physics.reduced_area)
         if config.numerics.spacing == "arclength":
+            fine_t = 2.0 * np.pi * np.arange(_FINE) / _FINE
             fine = Curve.from_points(*_ellipse(aspect, 0.0, fine_t))
             alpha = resample_equal_arclength(fine, n)
         xs, ys = _ellipse(aspect, config.initial.inclination, alpha)  # evaluated exactly
