@@ -148,7 +148,10 @@ def test_fourier_derivative_nyquist_and_batch() -> None:
 # --------------------------------------------------------------------------------------------
 # Property tests: invariance under rigid motions and reparametrisation
 # --------------------------------------------------------------------------------------------
-N_PROP = 128
+# Enough points to resolve every shape the strategy draws to rounding: at 128 the most
+# elongated ones (mode 2 at 0.25 with a mode 6) keep a quadrature error of 1.6e-12 in the
+# reduced area, above the tests' 1e-12 (found by CI); at 256 it is 2e-15.
+N_PROP = 256
 
 
 def polar_shape(
