@@ -185,8 +185,12 @@ def tumbling() -> None:
             # A uniform membrane either tank-treads (the angle settles) or tumbles (it
             # passes -pi/2); near the threshold both are slow, so the test is the angle.
             phi = ds["inclination_angle"].values
-            motion = ("tumbles" if phi.min() < -np.pi / 2 else "tank-treads"
-                      if ds.attrs["status"] == "complete" else "stopped before a flip")
+            if phi.min() < -np.pi / 2:
+                motion = "tumbles"
+            elif ds.attrs["status"] == "complete":
+                motion = "tank-treads"
+            else:
+                motion = "stopped before a flip"
             print(f"  {engine}{suffix}, lambda {lam:g}: {motion}, final angle "
                   f"{phi[-1]:.4f}, status {ds.attrs['status']}")
 
