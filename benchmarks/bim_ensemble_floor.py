@@ -28,13 +28,13 @@ K, STEPS, N = 64, 100, 32
 
 
 @numba.njit
-def _products(m, single, d_s, d_alpha, b, tx, ty, a_op, v, out):  # pragma: no cover
+def _products(m, single, d_s, d_alpha, b, tx, ty, a_op, v, out):
     for _ in range(m):
         krylov._matvec(single, d_s, d_alpha, b, 0.1, tx, ty, a_op, 1.5, 0.01, v, out)
 
 
 @numba.njit
-def _preconditioner(m, lu_t, pivots, v, flags, size, one):  # pragma: no cover
+def _preconditioner(m, lu_t, pivots, v, flags, size, one):
     for _ in range(m):
         krylov._lu_solve(lu_t, pivots, v, flags, size, one)
 

@@ -95,7 +95,7 @@ class _State:
         for name in ("positions", "tension", "labels", "phi", "u", "v"):
             values = getattr(f, name)
             arrays[f"frames_{name}"] = np.stack(values) if values else np.zeros((0,))
-        p_force = self.flow.p_force if self.flow.p_force is not None else 0 * self.flow.p
+        p_force = np.zeros_like(self.flow.p) if self.flow.p_force is None else self.flow.p_force
         save_arrays_atomically(path, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p,
                                p_force=p_force, multiplier=self.multiplier,
                                tension=self.tension, step=self.step, status=self.status,
