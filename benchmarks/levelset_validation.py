@@ -176,7 +176,11 @@ def tumbling() -> None:
     for engine, lams, extra, suffix in (
             ("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}, ""),
             ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128"),
-            ("levelset", (5.5, 6.0), {"levelset": stronger}, "_n128_r5f6")):
+            ("levelset", (5.5, 6.0), {"levelset": stronger}, "_n128_r5f6"),
+            # the walls twice as far, at the spacing of 128^2 in the 8 x 8 box
+            ("levelset", (5.0,), {"levelset": {"cells": 256, "box": [16.0, 16.0]}},
+             "_n256_box16"),
+            ("levelset", (6.0,), {"levelset": {"cells": 256}}, "_n256")):
         for lam in lams:
             name = f"lam_{engine}_{lam:g}{suffix}"
             ds, _ = simulate(name, config(
@@ -195,6 +199,11 @@ def tumbling() -> None:
                   f"{phi[-1]:.4f}, status {ds.attrs['status']}")
 
 
+def rotation_rate(ds: xr.Dataset) -> float:
+    """Mean angular velocity of the marked material point over the run (least squares)."""
+    return float(np.polyfit(ds["time"].values, ds["material_phase"].values, 1)[0])
+
+
 def figures() -> None:
     print("## The paper's Fig. 3a (eps 0.01, Q 3, C 1, M 2) and Fig. 6 (eps 0.1, M 4) cases")
     cases = (("fig3a_k0.8", {"eps": 0.01, "kappa_bar_over_C": 0.8, "M": 2}, 4 * np.pi, {}),
@@ -207,25 +216,80 @@ def figures() -> None:
             "engine": "bim", "paper": paper, "output": {"save_every": 2},
             "numerics": {"points": 64, "dt": 0.01, "t_end": t_end}, **extra}))
         s = classify(ref["time"].values, ref["inclination_angle"].values, discard=0.1)
-        print(f"{name}: BIM {s.regime}, min angle {s.min_inclination_angle:.3f}")
-        for cells in (64, 128):
-            ds, wall = simulate(f"{name}_n{cells}", parse_config({
+        print(f"{name}: BIM {s.regime}, min angle {s.min_inclination_angle:.3f}, membrane "
+              f"rotation rate {rotation_rate(ref):.4f}")
+        # In the swinging case the walls are tested too: boxes 16 and 32 at the spacing of 64^2.
+        grids = [(64, 8.0), (128, 8.0)] + ([(128, 16.0), (256, 32.0)] if name == "fig3a_k0.8"
+                                           else [])
+        for cells, box in grids:
+            ds, wall = simulate(f"{name}_n{cells}" + ("" if box == 8.0 else f"_box{box:g}"),
+                                parse_config({
                 "engine": "levelset", "paper": paper, "output": {"save_every": 1},
-                "numerics": {"dt": 0.02, "t_end": t_end}, "levelset": {"cells": cells},
-                **extra}))
+                "numerics": {"dt": 0.02, "t_end": t_end},
+                "levelset": {"cells": cells, "box": [box, box]}, **extra}))
             t = ds["time"].values
             ref_phi = np.interp(t, ref["time"].values, ref["inclination_angle"].values)
             rms = float(np.sqrt(np.mean((ds["inclination_angle"].values - ref_phi) ** 2)))
             s = classify(t, ds["inclination_angle"].values, discard=0.1)
-            print(f"  {cells}^2: {s.regime}, min angle {s.min_inclination_angle:.3f}, RMS "
-                  f"difference from the BIM {rms:.3f} rad, status {ds.attrs['status']}, "
-                  f"{wall:.0f} s")
+            print(f"  {cells}^2, box {box:g}: {s.regime}, min angle "
+                  f"{s.min_inclination_angle:.3f}, RMS difference from the BIM {rms:.3f} rad, "
+                  f"membrane rotation rate {rotation_rate(ds):.4f}, status "
+                  f"{ds.attrs['status']}, {wall:.0f} s")
+
+
+def confinement() -> None:
+    print("## The walls and the viscosity contrast, R_A 0.9, Ca 10, t_end 6: box 8, 16, 32 at "
+          "fixed spacing")
+    for lam in (1.0, 2.0, 3.0):
+        physics = {"reduced_area": 0.9, "viscosity_ratio": lam}
+        name = "bim_ra0.9" if lam == 1.0 else f"bim_ra0.9_lam{lam:g}"
+        ref, _ = simulate(name, config("bim", physics, {"t_end": 6.0}))
+        phi_ref = steady(ref)[0]
+        errors = []
+        for h in (0.125, 0.0625):
+            angles = []
+            for box in (8.0, 16.0, 32.0)[:3 if h == 0.125 else 2]:  # at most 256^2
+                cells = round(box / h)
+                # lambda 1 shares its runs with tank_treading, the others with contrast.
+                if lam == 1.0:
+                    name = f"tt_ra0.9_n{cells}_box{box:g}"
+                    output = {"save_every": 5}
+                else:
+                    name = f"lam_ra0.9_{lam:g}_n{cells}" + ("" if box == 8.0 else f"_box{box:g}")
+                    output = {"save_every": 10}
+                ds, wall = simulate(name, config(
+                    "levelset", physics, {"t_end": 6.0, "dt": 0.02}, output=output,
+                    levelset={"cells": cells, "box": [box, box]}))
+                angles.append(steady(ds)[0])
+                print(f"  lambda {lam:g}, h {h:g}, box {box:g} ({cells}^2): angle "
+                      f"{angles[-1]:.5f} (BIM {angles[-1] - phi_ref:+.5f}), {wall:.0f} s")
+            if h == 0.125:
+                # phi(W) = phi_inf + c W^-p from three boxes in ratio 2 (Richardson in W),
+                # and the share of the walls' effect left at box 16. Without a decaying
+                # trend the walls' effect is below the differences, and box 32 is taken.
+                ratio = (angles[0] - angles[1]) / (angles[1] - angles[2])
+                limit = angles[2] + (angles[2] - angles[1]) / (ratio - 1) if ratio > 1 else (
+                    angles[2])
+                left = (limit - angles[1]) / (angles[1] - angles[0]) if ratio > 1 else 0.0
+                trend = f"W^-{np.log2(ratio):.2f}" if ratio > 1 else "no trend"
+                print(f"  lambda {lam:g}, h {h:g}: box 8 -> 16 -> 32 differences "
+                      f"{angles[1] - angles[0]:+.5f}, {angles[2] - angles[1]:+.5f} ({trend}); "
+                      f"unbounded angle {limit:.5f} (BIM {limit - phi_ref:+.5f})")
+            else:
+                # The same share left at box 16 as at h 0.125 (the walls' effect is smooth
+                # in h): the unbounded angle at this spacing.
+                limit = angles[1] + left * (angles[1] - angles[0])
+                print(f"  lambda {lam:g}, h {h:g}: unbounded angle about {limit:.5f} (BIM "
+                      f"{limit - phi_ref:+.5f})")
+            errors.append(limit - phi_ref)
+        print(f"  lambda {lam:g}: error of the unbounded angle falls by {errors[0] / errors[1]:.2f}"
+              f" as h halves (order {np.log2(abs(errors[0] / errors[1])):.2f})")
 
 
 STUDIES = {"viscous_solver": viscous_solver, "tank_treading": tank_treading,
            "time_step": time_step, "reynolds": reynolds,
            "relaxation": relaxation, "figures": figures, "contrast": contrast,
-           "tumbling": tumbling}
+           "tumbling": tumbling, "confinement": confinement}
 
 if __name__ == "__main__":
     OUT.mkdir(parents=True, exist_ok=True)
