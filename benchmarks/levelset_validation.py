@@ -216,23 +216,29 @@ def figures() -> None:
             "engine": "bim", "paper": paper, "output": {"save_every": 2},
             "numerics": {"points": 64, "dt": 0.01, "t_end": t_end}, **extra}))
         s = classify(ref["time"].values, ref["inclination_angle"].values, discard=0.1)
-        print(f"{name}: BIM {s.regime}, min angle {s.min_inclination_angle:.3f}, membrane "
-              f"rotation rate {rotation_rate(ref):.4f}")
-        # In the swinging case the walls are tested too: boxes 16 and 32 at the spacing of 64^2.
-        grids = [(64, 8.0), (128, 8.0)] + ([(128, 16.0), (256, 32.0)] if name == "fig3a_k0.8"
-                                           else [])
-        for cells, box in grids:
-            ds, wall = simulate(f"{name}_n{cells}" + ("" if box == 8.0 else f"_box{box:g}"),
-                                parse_config({
+        late = ref["time"].values > 4.0
+        phi = ref["inclination_angle"].values[late]
+        print(f"{name}: BIM {s.regime}, angle {phi.min():.3f} to {phi.max():.3f} for t > 4, "
+              f"membrane rotation rate {rotation_rate(ref):.4f}")
+        # In the swinging case the walls and the time step are tested too: boxes 16 and 32
+        # at the spacing of 64^2, and dt 0.01, 0.005 at 64^2.
+        grids = [(64, 8.0, 0.02), (128, 8.0, 0.02)]
+        if name == "fig3a_k0.8":
+            grids += [(128, 16.0, 0.02), (256, 32.0, 0.02), (64, 8.0, 0.01), (64, 8.0, 0.005)]
+        for cells, box, dt in grids:
+            ds, wall = simulate(f"{name}_n{cells}" + ("" if box == 8.0 else f"_box{box:g}")
+                                + ("" if dt == 0.02 else f"_dt{dt:g}"), parse_config({
                 "engine": "levelset", "paper": paper, "output": {"save_every": 1},
-                "numerics": {"dt": 0.02, "t_end": t_end},
+                "numerics": {"dt": dt, "t_end": t_end},
                 "levelset": {"cells": cells, "box": [box, box]}, **extra}))
             t = ds["time"].values
+            late = t > 4.0  # the swings after the start-up
             ref_phi = np.interp(t, ref["time"].values, ref["inclination_angle"].values)
             rms = float(np.sqrt(np.mean((ds["inclination_angle"].values - ref_phi) ** 2)))
             s = classify(t, ds["inclination_angle"].values, discard=0.1)
-            print(f"  {cells}^2, box {box:g}: {s.regime}, min angle "
-                  f"{s.min_inclination_angle:.3f}, RMS difference from the BIM {rms:.3f} rad, "
+            phi = ds["inclination_angle"].values[late]
+            print(f"  {cells}^2, box {box:g}, dt {dt:g}: {s.regime}, angle {phi.min():.3f} to "
+                  f"{phi.max():.3f} for t > 4, RMS difference from the BIM {rms:.3f} rad, "
                   f"membrane rotation rate {rotation_rate(ds):.4f}, status "
                   f"{ds.attrs['status']}, {wall:.0f} s")
 
