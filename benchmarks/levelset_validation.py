@@ -1,7 +1,7 @@
 """The level-set engine against the boundary-integral engine: the numbers of docs/levelset.md.
 
-Run: ``python benchmarks/levelset_validation.py [OUT_DIR] [--only NAME ...]`` (about four
-hours on one core, most of it the 256^2 runs and the 128^2 runs to t = 40). Every run is
+Run: ``python benchmarks/levelset_validation.py [OUT_DIR] [--only NAME ...]`` (about eight
+hours on one core, most of it the 256^2 runs and the runs to t = 40). Every run is
 written to OUT_DIR (default ``levelset_validation``) as a trajectory and skipped when it is
 there already, so an interrupted run of this script continues where it stopped. The tests in
 tests/test_levelset_engine.py assert bounds on the same quantities at 64^2.
@@ -171,30 +171,36 @@ def contrast() -> None:
 
 
 def tumbling() -> None:
-    print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40")
+    print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40 (BIM 120)")
     stronger = {"cells": 128, "filter_cells": 6.0, "reinit_every": 5}
-    for engine, lams, extra, suffix in (
-            ("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}, ""),
-            ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128"),
-            ("levelset", (5.5, 6.0), {"levelset": stronger}, "_n128_r5f6"),
+    # Near the threshold the angle falls for a long time before a flip (the BIM at lambda
+    # 4.5 flips near t = 70), so the BIM, which is cheap, runs to t = 120.
+    for engine, lams, extra, suffix, t_end in (
+            ("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}, "_t120", 120.0),
+            ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128",
+             40.0),
+            ("levelset", (5.5, 6.0), {"levelset": stronger}, "_n128_r5f6", 40.0),
             # the walls twice as far, at the spacing of 128^2 in the 8 x 8 box
             ("levelset", (5.0,), {"levelset": {"cells": 256, "box": [16.0, 16.0]}},
-             "_n256_box16"),
-            ("levelset", (6.0,), {"levelset": {"cells": 256}}, "_n256")):
+             "_n256_box16", 40.0),
+            ("levelset", (6.0,), {"levelset": {"cells": 256}}, "_n256", 40.0)):
         for lam in lams:
             name = f"lam_{engine}_{lam:g}{suffix}"
             ds, _ = simulate(name, config(
                 engine, {"reduced_area": 0.8, "viscosity_ratio": lam},
-                {"t_end": 40.0, "dt": 0.02}, output={"save_every": 10}, **extra))
+                {"t_end": t_end, "dt": 0.02}, output={"save_every": 10}, **extra))
             # A uniform membrane either tank-treads (the angle settles) or tumbles (it
-            # passes -pi/2); near the threshold both are slow, so the test is the angle.
-            phi = ds["inclination_angle"].values
+            # passes -pi/2); an angle still moving at the end decides neither.
+            t, phi = ds["time"].values, ds["inclination_angle"].values
+            drift = phi[-1] - np.interp(t[-1] - 5.0, t, phi)
             if phi.min() < -np.pi / 2:
-                motion = "tumbles"
-            elif ds.attrs["status"] == "complete":
+                motion = f"tumbles (first at t = {t[np.argmax(phi < -np.pi / 2)]:.0f})"
+            elif ds.attrs["status"] != "complete":
+                motion = "stopped before a flip"
+            elif abs(drift) < 1e-3:
                 motion = "tank-treads"
             else:
-                motion = "stopped before a flip"
+                motion = f"undecided (the angle moved by {drift:+.4f} over the last 5)"
             print(f"  {engine}{suffix}, lambda {lam:g}: {motion}, final angle "
                   f"{phi[-1]:.4f}, status {ds.attrs['status']}")
 
