@@ -131,20 +131,28 @@ def closed_forms() -> None:
 
 
 def critical_lambda() -> None:
-    print("## Tumbling threshold in lambda (Ca 10, t_end 40)")
+    # Near the threshold the angle falls for a long time before it flips (at R_A 0.8 the
+    # flip at lambda 4.5 comes near t = 70), so the runs go to t = 160.
+    print("## Tumbling threshold in lambda (Ca 10, t_end 160)")
     for ra, lams, extra in (
         (0.9, (5.0, 5.25, 5.5, 5.75), {}),
         (0.66, (3.0, 3.25, 3.5, 3.75, 4.0), {"initial": {"kind": "ellipse"}}),
     ):
-        numerics = {"t_end": 40.0}
+        numerics = {"t_end": 160.0}
         if extra:
             numerics |= {"points": 64, "spacing": "parameter"}
         for lam in lams:
             ds = bim({"reduced_area": ra, "viscosity_ratio": lam, "capillary": 10.0}, numerics,
                      **extra)
-            s = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.5)
-            print(f"R_A {ra}, lambda {lam}: final angle {float(ds['inclination_angle'][-1]):.4f}"
-                  f", {s.regime}")
+            t, phi = ds["time"].values, ds["inclination_angle"].values
+            drift = phi[-1] - np.interp(t[-1] - 5.0, t, phi)
+            if phi.min() < -np.pi / 2:
+                motion = f"tumbles (first at t = {t[np.argmax(phi < -np.pi / 2)]:.0f})"
+            elif abs(drift) < 1e-3:
+                motion = "tank-treads"
+            else:
+                motion = f"undecided (the angle moved by {drift:+.4f} over the last 5)"
+            print(f"R_A {ra}, lambda {lam}: final angle {phi[-1]:.4f}, {motion}")
         print(f"R_A {ra}: paper's critical lambda {critical_viscosity_ratio(ra):.3f}, "
               f"Keller-Skalak-type 1/delta - 1 = {1 / deformation_amplitude(ra) - 1:.3f}")
 
