@@ -227,10 +227,11 @@ def figures() -> None:
         print(f"{name}: BIM {s.regime}, angle {phi.min():.3f} to {phi.max():.3f} for t > 4, "
               f"membrane rotation rate {rotation_rate(ref):.4f}")
         # In the swinging case the walls and the time step are tested too: boxes 16 and 32
-        # at the spacing h 0.125 of 64^2 in the 8 x 8 box, and dt 0.01, 0.005 at 64^2.
+        # at the spacing h 0.125 of 64^2 in the 8 x 8 box, and dt 0.01, 0.005.
         grids = [(64, 8.0, 0.02), (128, 8.0, 0.02)]
         if name == "fig3a_k0.8":
-            grids += [(128, 16.0, 0.02), (256, 32.0, 0.02), (64, 8.0, 0.01), (64, 8.0, 0.005)]
+            grids += [(128, 16.0, 0.02), (256, 32.0, 0.02), (64, 8.0, 0.01), (64, 8.0, 0.005),
+                      (128, 8.0, 0.005)]
         for cells, box, dt in grids:
             ds, wall = simulate(f"{name}_n{cells}" + ("" if box == 8.0 else f"_box{box:g}")
                                 + ("" if dt == 0.02 else f"_dt{dt:g}"), parse_config({

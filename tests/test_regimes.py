@@ -60,11 +60,19 @@ def test_swinging_non_uniform_noisy_sampling() -> None:
     assert s.mean_inclination_angle == pytest.approx(0.4, abs=2e-3)
 
 
-def test_swinging_shorter_than_a_cycle_has_no_period() -> None:
+def test_an_angle_moving_without_a_whole_cycle_is_unsettled() -> None:
+    # A third of a swing, and the slow fall before a flip near the tumbling threshold (the
+    # boundary-integral engine at R_A 0.8, lambda 4.5: 0.08 to -0.017 over t 10-40, a flip
+    # near t = 70), decide no regime; a whole cycle in the window does.
     t = np.linspace(0.0, 2.0, 200)
     s = classify(t, 0.3 + 0.1 * np.sin(t))
-    assert s.regime == "swinging"
+    assert s.regime == "unsettled"
     assert math.isnan(s.period)
+    t = np.linspace(10.0, 40.0, 301)
+    assert classify(t, 0.08 * np.exp(-(t - 10) / 12) - 0.03 * (t - 10) / 30).regime == (
+        "unsettled")
+    t = np.linspace(0.0, 8.0, 800)
+    assert classify(t, 0.3 + 0.1 * np.sin(t)).regime == "swinging"
 
 
 def test_tumbling() -> None:
@@ -140,7 +148,7 @@ def test_swing_threshold(peak_to_peak: float, tol: float, regime: str) -> None:
 def test_discard_removes_transient() -> None:
     t = np.linspace(0.0, 10.0, 1001)
     phi = 0.3 + 0.5 * np.exp(-5 * t)
-    assert classify(t, phi).regime == "swinging"
+    assert classify(t, phi).regime == "unsettled"
     s = classify(t, phi, discard=0.3)
     assert s.regime == "tank-treading"
     assert s.mean_inclination_angle == pytest.approx(0.3)

@@ -4,10 +4,13 @@ The angle ``phi`` (radians, unwrapped) is measured counter-clockwise from the fl
 an inclination angle is defined modulo ``pi``. The classifier knows nothing about fluids:
 
 * ``"tumbling"``: ``phi`` changes by more than ``pi`` over the analysed window (net rotation);
-* ``"swinging"``: ``phi`` is bounded and its peak-to-peak exceeds ``swing_tol``;
+* ``"swinging"``: ``phi`` is bounded, its peak-to-peak exceeds ``swing_tol`` and it
+  oscillates (a period is found in the window);
 * ``"trembling"``: ``phi`` is nearly constant but the given deformation oscillates (relative
   peak-to-peak above ``tremble_tol``);
-* ``"tank-treading"``: ``phi`` and the deformation (if given) are nearly constant.
+* ``"tank-treading"``: ``phi`` and the deformation (if given) are nearly constant;
+* ``"unsettled"``: ``phi`` is bounded and moves by more than ``swing_tol`` but completes no
+  oscillation in the window (a transient: run longer or discard more).
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from .geometry import fold_inclination
 
 __all__ = ["REGIMES", "RegimeSummary", "classify", "fold_angle"]
 
-REGIMES: tuple[str, ...] = ("tank-treading", "swinging", "trembling", "tumbling")
+REGIMES: tuple[str, ...] = ("tank-treading", "swinging", "trembling", "tumbling", "unsettled")
 MIN_SAMPLES = 8
 _HALF_PI = 0.5 * np.pi
 _HYSTERESIS = 0.05  # zero-crossing dead band, as a fraction of the peak-to-peak
@@ -158,7 +161,8 @@ def classify(
     """Classify the regime of an inclination-angle series ``phi(time)`` (radians, unwrapped).
 
     ``discard`` is the fraction of the time window dropped at the start as transient.
-    ``swing_tol`` is the peak-to-peak angle (rad) above which a bounded angle swings;
+    ``swing_tol`` is the peak-to-peak angle (rad) above which a bounded angle swings (or, with
+    no oscillation in the window, is unsettled);
     ``tremble_tol`` the relative peak-to-peak of ``deformation`` above which a nearly constant
     angle trembles. Period: time per ``pi`` of rotation when tumbling; otherwise the period of
     the angle (swinging) or the deformation (trembling), nan for tank-treading. The mean angle is
@@ -194,8 +198,10 @@ def classify(
 
     p2p = float(np.ptp(phi))
     if p2p > swing_tol:
-        regime = "swinging"
         period, ta, tb = _oscillation(t, phi)
+        # A bounded angle that moves without a whole oscillation in the window (a relaxation,
+        # or the slow fall before a flip near the tumbling threshold) is no regime yet.
+        regime = "swinging" if np.isfinite(period) else "unsettled"
     elif d is not None and np.ptp(d) > tremble_tol * abs(_window_mean(t, d, t[0], t[-1])):
         regime = "trembling"
         period, ta, tb = _oscillation(t, d)

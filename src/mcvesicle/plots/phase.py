@@ -86,8 +86,8 @@ class PhaseGrid:
     and ``failed`` have shape (ny, nx), so ``value[j, i]`` belongs to ``(x[i], y[j])``.
     ``value`` is nan where no complete run exists; ``tumbling`` is 1.0 for a complete run whose
     regime is ``"tumbling"``, 0.0 for one with another known regime, nan otherwise (no run,
-    failed, unclassified, or no ``regime`` variable); ``failed`` marks grid points whose run
-    did not complete.
+    failed, unclassified, unsettled, or no ``regime`` variable); ``failed`` marks grid points
+    whose run did not complete.
     """
 
     x: FloatArray
@@ -212,7 +212,7 @@ def phase_grid(
     if "regime" in summary.variables:
         regime = np.asarray(summary["regime"].values).astype(str)[keep]
         tumbles = regime == "tumbling"
-        known = done & (regime != "") & (regime != "unclassified")
+        known = done & (regime != "") & (regime != "unclassified") & (regime != "unsettled")
     else:
         tumbles, known = np.zeros(xs.size, dtype=bool), np.zeros(xs.size, dtype=bool)
 
