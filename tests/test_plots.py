@@ -116,6 +116,16 @@ def test_phase_grid_puts_each_run_at_its_axis_values() -> None:
     np.testing.assert_array_equal(swapped.value, grid.value.T)
 
 
+def test_phase_grid_counts_unsettled_and_unclassified_runs_as_unknown() -> None:
+    summary = synthetic_summary()
+    regime = summary["regime"].values.copy()
+    regime[[3, 5]] = ["unsettled", "unclassified"]
+    grid = phase_grid(summary.assign(regime=("run", regime)), "paper.eps",
+                      "paper.kappa_bar_over_C")
+    assert np.isnan(grid.tumbling).sum() == 2 and not grid.failed.any()
+    assert not np.isnan(grid.value).any()  # the angle is still plotted
+
+
 def test_phase_grid_holes_select_and_errors() -> None:
     summary = synthetic_summary().isel(run=slice(1, None))  # one grid point never ran
     grid = phase_grid(summary, "paper.eps", "paper.kappa_bar_over_C")
