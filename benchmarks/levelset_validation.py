@@ -224,8 +224,8 @@ def figures() -> None:
         s = classify(ref["time"].values, ref["inclination_angle"].values, discard=0.1)
         late = ref["time"].values > 4.0
         phi = ref["inclination_angle"].values[late]
-        print(f"{name}: BIM {s.regime}, angle {phi.min():.3f} to {phi.max():.3f} for t > 4, "
-              f"membrane rotation rate {rotation_rate(ref):.4f}")
+        print(f"{name}: BIM {s.regime}, period {s.period:.2f}, angle {phi.min():.3f} to "
+              f"{phi.max():.3f} for t > 4, membrane rotation rate {rotation_rate(ref):.4f}")
         # In the swinging case the walls and the time step are tested too: boxes 16 and 32
         # at the spacing h 0.125 of 64^2 in the 8 x 8 box, and dt 0.01, 0.005.
         grids = [(64, 8.0, 0.02), (128, 8.0, 0.02)]
@@ -244,7 +244,8 @@ def figures() -> None:
             rms = float(np.sqrt(np.mean((ds["inclination_angle"].values - ref_phi) ** 2)))
             s = classify(t, ds["inclination_angle"].values, discard=0.1)
             phi = ds["inclination_angle"].values[late]
-            print(f"  {cells}^2, box {box:g}, dt {dt:g}: {s.regime}, angle {phi.min():.3f} to "
+            print(f"  {cells}^2, box {box:g}, dt {dt:g}: {s.regime}, period {s.period:.2f}, "
+                  f"angle {phi.min():.3f} to "
                   f"{phi.max():.3f} for t > 4, RMS difference from the BIM {rms:.3f} rad, "
                   f"membrane rotation rate {rotation_rate(ds):.4f}, status "
                   f"{ds.attrs['status']}, {wall:.0f} s")
