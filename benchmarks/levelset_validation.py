@@ -173,6 +173,7 @@ def contrast() -> None:
 def tumbling() -> None:
     print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40 (BIM 120)")
     stronger = {"cells": 128, "filter_cells": 6.0, "reinit_every": 5}
+    histories = {}
     # Near the threshold the angle falls for a long time before a flip (the BIM at lambda
     # 4.5 flips near t = 70), so the BIM, which is cheap, runs to t = 120.
     for engine, lams, extra, suffix, t_end in (
@@ -203,6 +204,14 @@ def tumbling() -> None:
                 motion = f"undecided (the angle moved by {drift:+.4f} over the last 5)"
             print(f"  {engine}{suffix}, lambda {lam:g}: {motion}, final angle "
                   f"{phi[-1]:.4f}, status {ds.attrs['status']}")
+            histories[name] = ds
+    # Without the walls of the 8 x 8 box, lambda 5 of the level set against 4.5 of the BIM.
+    times = (10.0, 20.0, 30.0, 35.0, 40.0)
+    for name in ("lam_levelset_5_n256_box16", "lam_bim_4.5_t120"):
+        ds = histories[name]
+        angles = np.interp(times, ds["time"].values, ds["inclination_angle"].values)
+        print(f"  {name}: angle at t = 10, 20, 30, 35, 40: " + ", ".join(f"{a:.3f}"
+                                                                       for a in angles))
 
 
 def rotation_rate(ds: xr.Dataset) -> float:
