@@ -18,7 +18,7 @@ from mcvesicle.engines.theory.steady import (
     steady_inclination,
 )
 from mcvesicle.parameters import deformation_amplitude
-from mcvesicle.regimes import classify
+from mcvesicle.regimes import classify, flip_or_settle
 
 
 def bim(physics, numerics, **extra):
@@ -145,13 +145,11 @@ def critical_lambda() -> None:
             ds = bim({"reduced_area": ra, "viscosity_ratio": lam, "capillary": 10.0}, numerics,
                      **extra)
             t, phi = ds["time"].values, ds["inclination_angle"].values
-            drift = phi[-1] - np.interp(t[-1] - 5.0, t, phi)
-            if phi.min() < -np.pi / 2:
-                motion = f"tumbles (first at t = {t[np.argmax(phi < -np.pi / 2)]:.0f})"
-            elif abs(drift) < 1e-3:
-                motion = "tank-treads"
-            else:
-                motion = f"undecided (the angle moved by {drift:+.4f} over the last 5)"
+            motion, value = flip_or_settle(t, phi)
+            said = {"tumbling": f"tumbles (first at t = {value:.0f})",
+                    "tank-treading": "tank-treads",
+                    "unsettled": f"undecided (the angle moved by {value:+.4f} over the last 5)"}
+            motion = said[motion]
             print(f"R_A {ra}, lambda {lam}: final angle {phi[-1]:.4f}, {motion}")
         print(f"R_A {ra}: paper's critical lambda {critical_viscosity_ratio(ra):.3f}, "
               f"Keller-Skalak-type 1/delta - 1 = {1 / deformation_amplitude(ra) - 1:.3f}")

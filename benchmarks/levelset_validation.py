@@ -21,7 +21,7 @@ from mcvesicle.config import parse_config
 from mcvesicle.geometry import Curve
 from mcvesicle.io import read_trajectory, write_trajectory
 from mcvesicle.membrane import bending_energy
-from mcvesicle.regimes import classify
+from mcvesicle.regimes import classify, flip_or_settle
 from mcvesicle.simulate import run
 
 OUT = Path(sys.argv[1]) if len(sys.argv) > 1 and not sys.argv[1].startswith("--") else Path(
@@ -193,15 +193,12 @@ def tumbling() -> None:
             # A uniform membrane either tank-treads (the angle settles) or tumbles (it
             # passes -pi/2); an angle still moving at the end decides neither.
             t, phi = ds["time"].values, ds["inclination_angle"].values
-            drift = phi[-1] - np.interp(t[-1] - 5.0, t, phi)
-            if phi.min() < -np.pi / 2:
-                motion = f"tumbles (first at t = {t[np.argmax(phi < -np.pi / 2)]:.0f})"
-            elif ds.attrs["status"] != "complete":
-                motion = "stopped before a flip"
-            elif abs(drift) < 1e-3:
-                motion = "tank-treads"
-            else:
-                motion = f"undecided (the angle moved by {drift:+.4f} over the last 5)"
+            motion, value = flip_or_settle(t, phi)
+            said = {"tumbling": f"tumbles (first at t = {value:.0f})",
+                    "tank-treading": "tank-treads",
+                    "unsettled": f"undecided (the angle moved by {value:+.4f} over the last 5)"}
+            motion = ("stopped before a flip" if motion != "tumbling"
+                      and ds.attrs["status"] != "complete" else said[motion])
             print(f"  {engine}{suffix}, lambda {lam:g}: {motion}, final angle "
                   f"{phi[-1]:.4f}, status {ds.attrs['status']}")
             histories[name] = ds

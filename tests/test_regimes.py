@@ -10,7 +10,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from mcvesicle.regimes import REGIMES, RegimeSummary, classify, fold_angle
+from mcvesicle.regimes import REGIMES, RegimeSummary, classify, flip_or_settle, fold_angle
 
 PI = np.pi
 T = np.linspace(0.0, 30.0, 30001)  # fine sampling, 10 swinging periods of 3
@@ -227,3 +227,15 @@ def test_swinging_property(center: float, amplitude: float, period: float, phase
     assert s.period == pytest.approx(period, rel=1e-3)
     assert s.amplitude == pytest.approx(amplitude, rel=1e-3)
     assert s.mean_inclination_angle == pytest.approx(float(fold_angle(center)), abs=1e-3)
+
+
+def test_flip_or_settle_tells_a_slow_fall_from_a_settled_angle_and_a_flip() -> None:
+    t = np.linspace(0.0, 40.0, 401)
+    settled = 0.12 + 0.05 * np.exp(-t / 3)
+    assert flip_or_settle(t, settled)[0] == "tank-treading"
+    falling = 0.08 - 0.0025 * t  # moves 0.0125 over the last 5
+    motion, drift = flip_or_settle(t, falling)
+    assert motion == "unsettled" and drift == pytest.approx(-0.0125)
+    flip = np.where(t < 30, 0.1, 0.1 - 3.0 * (t - 30))  # passes -pi/2 at t = 30.557
+    motion, when = flip_or_settle(t, flip)
+    assert motion == "tumbling" and when == pytest.approx(30.6)

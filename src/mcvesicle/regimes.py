@@ -23,7 +23,7 @@ from scipy.integrate import trapezoid
 
 from .geometry import fold_inclination
 
-__all__ = ["REGIMES", "RegimeSummary", "classify", "fold_angle"]
+__all__ = ["REGIMES", "RegimeSummary", "classify", "flip_or_settle", "fold_angle"]
 
 REGIMES: tuple[str, ...] = ("tank-treading", "swinging", "trembling", "tumbling", "unsettled")
 MIN_SAMPLES = 8
@@ -217,3 +217,23 @@ def classify(
         period,
         0.5 * p2p,
     )
+
+
+def flip_or_settle(
+    time: ArrayLike, inclination_angle: ArrayLike, *, window: float = 5.0, tol: float = 1e-3
+) -> tuple[str, float]:
+    """How a uniform-membrane run near the tumbling threshold ended.
+
+    ``("tumbling", t)`` if the angle ever passed -pi/2 (``t`` the first time it did);
+    ``("tank-treading", drift)`` if it moved by less than ``tol`` over the last ``window``;
+    else ``("unsettled", drift)``, ``drift`` being that last move. Near the threshold the
+    angle falls slowly for a long time before a flip, which :func:`classify` on one window
+    cannot tell from a settled angle or a swing.
+    """
+    t = _as_series("time", time, None)
+    phi = _as_series("inclination_angle", inclination_angle, t.size)
+    flipped = phi < -_HALF_PI
+    if flipped.any():
+        return "tumbling", float(t[np.argmax(flipped)])
+    drift = float(phi[-1] - np.interp(t[-1] - window, t, phi))
+    return ("tank-treading" if abs(drift) < tol else "unsettled"), drift
