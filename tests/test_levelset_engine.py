@@ -164,10 +164,34 @@ def test_viscosity_contrast_lowers_the_angle_as_the_boundary_integral_engine_doe
     assert abs(float(ds["deformation"][-1]) - float(ref["deformation"][-1])) < 1e-3
 
 
-def test_checkpoint_resume_is_bitwise(tmp_path):
+def test_second_order_membrane_step_converges_at_second_order_in_time():
+    """The paper's Fig. 3a case (R_A 0.998, Ca 0.01, kappa_bar/C 0.8) at 64^2: the angle at
+    t = 2. SBDF2 changes by 1.24e-3 and 3.1e-4 as dt halves from 0.04 to 0.01 (order 2.0),
+    SBDF1 by 0.012 from dt 0.02 to 0.01 (order 1.0 with dt 0.04), and the two Richardson
+    limits agree to 4e-4: both schemes converge to the same solution, SBDF2 far sooner."""
+    paper = {"Q": 3.0, "C": 1.0, "lambda": 1.0, "eps": 0.01, "kappa_bar_over_C": 0.8, "M": 2}
+    angle = {}
+    for order, steps in ((2, (0.04, 0.02, 0.01)), (1, (0.02, 0.01))):
+        for dt in steps:
+            ds = run_levelset(parse_config({"engine": "levelset", "paper": paper,
+                                            "numerics": {"dt": dt, "t_end": 2.0},
+                                            "output": {"save_every": 50},
+                                            "levelset": {"cells": 64, "order": order}}))
+            assert ds.attrs["status"] == "complete" and ds.attrs["scheme"] == f"SBDF{order}"
+            angle[order, dt] = float(ds["inclination_angle"][-1])
+    coarse, fine = angle[2, 0.04] - angle[2, 0.02], angle[2, 0.02] - angle[2, 0.01]
+    assert np.log2(coarse / fine) > 1.6, angle
+    first = angle[1, 0.02] - angle[1, 0.01]
+    assert abs(first) > 10 * abs(fine), angle
+    limits = angle[1, 0.01] - first, angle[2, 0.01] - fine / 3  # Richardson, orders 1 and 2
+    assert abs(limits[0] - limits[1]) < 1e-3, (angle, limits)
+
+
+@pytest.mark.parametrize("order", [1, 2])
+def test_checkpoint_resume_is_bitwise(tmp_path, order):
     cfg = levelset({"reduced_area": 0.9}, {"t_end": 0.3, "dt": 0.02, "checkpoint_every": 4},
                    membrane={"bending": [{"mode": 2, "amplitude": 0.2}]},
-                   levelset={"reinit_every": 3})
+                   levelset={"reinit_every": 3, "order": order})
     reference = run_levelset(cfg)
     ckpt = tmp_path / "run.ckpt"
 

@@ -185,6 +185,8 @@ class LevelSet(BaseModel):
     filter_cells: Float = Field(default=4.0, ge=0.0, le=16.0)  # shortest interface wavelength
     fields_every: Int = Field(default=0, ge=0)  # steps between saved grid fields; 0: none
     linear_tol: Float = Field(default=1e-9, ge=1e-13, le=1e-4)  # GMRES relative residual
+    # SBDF order of the membrane step (docs/levelset.md, "Time scheme")
+    order: Literal[1, 2] = 1
 
     @field_validator("box")
     @classmethod
@@ -350,8 +352,9 @@ class Config(BaseModel):
         if self.physics.flow not in ("shear", "none"):
             raise ValueError("physics.flow: the level-set engine supports 'shear' (moving "
                              "walls) and 'none'")
-        # numerics.order is not checked: the engine is first order (SBDF1) and says so in
-        # its output; a non-default point count, though, would be silently ignored.
+        # numerics.order is the boundary-integral engine's; this engine's scheme is
+        # levelset.order, recorded in its output. A non-default point count, though, would
+        # be silently ignored.
         if self.numerics.points != Numerics.model_fields["points"].default:
             raise ValueError("numerics.points: the level-set engine samples the membrane at "
                              "one point per two cells; set levelset.cells instead")

@@ -29,6 +29,10 @@ keeps every length element at the value of the initial membrane length L0; for p
 equally spaced in arclength it also corrects any drift of the total length left by the
 transport (a Lagrange multiplier's constraint, not a penalty).
 
+That is SBDF1. The SBDF2 step of :mod:`.run` solves the same system on an extrapolated
+geometry X* with X^(n+1) = X* + (2 dt/3) R (u^(n+1) - w^n), w^n the last step's transport
+velocity (the ``gamma`` and ``drift`` arguments of :func:`coupled_step`).
+
 The flow is affine in the membrane force F, u^(n+1) = u_0 + G F (G is one viscous solve
 and one projection at rest). The 3N unknowns (X^(n+1), sigma) are found by GMRES, each
 iteration one application of G. The preconditioner is the same step with the
@@ -87,8 +91,13 @@ def slide_remover(curve: Curve) -> Array:
 def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Array,
                  bending: Array, curvature: Array, capillary: float, viscosity_ratio: float,
                  length0: float, dt: float, guess_multiplier: Array | None = None,
-                 tol: float = 1e-9, maxiter: int = 80) -> CoupledResult:
-    """Advance the flow and the membrane points by dt (module docstring)."""
+                 tol: float = 1e-9, maxiter: int = 80, gamma: float | None = None,
+                 drift: tuple[Array, Array] | None = None) -> CoupledResult:
+    """Advance the flow by dt and the membrane points by X^(n+1) = X* + gamma R (u^(n+1) - w)
+    (module docstring): SBDF1 with gamma = dt and no drift w (the default), SBDF2 with
+    gamma = 2 dt / 3 and w the last step's transport velocity (u faces, v faces with the
+    wall rows), both read with the surface force's adjoint R."""
+    gamma = dt if gamma is None else gamma
     n = x.size
     curve = Curve.from_points(x[None], y[None])
     ops = membrane_operators(curve, bending[None], curvature[None], capillary)
@@ -112,23 +121,29 @@ def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Arr
             u, v, dp = flow.project(viscous, fu, fv, dt, mu, False)
         return u, v, dp, q
 
-    def membrane_velocity(f: Array, data: bool) -> Array:
-        u, v, _, _ = velocity_of(f, data)
+    def read(u: Array, v: Array) -> Array:
+        """R: the membrane velocity (2N,) of a face field (v with its wall rows)."""
         return np.concatenate(force.read(u, v[1:-1]))
 
+    def membrane_velocity(f: Array, data: bool) -> Array:
+        u, v, _, _ = velocity_of(f, data)
+        return read(u, v)
+
     u0 = membrane_velocity(f_0, True)
-    rhs = np.concatenate([xs + dt * u0, np.full(n, length0 / (2 * np.pi))])
+    if drift is not None:
+        u0 = u0 - read(*drift)
+    rhs = np.concatenate([xs + gamma * u0, np.full(n, length0 / (2 * np.pi))])
 
     def apply(vec: Array) -> Array:
         pos, sigma = vec[:2 * n], vec[2 * n:]
         f = k_op @ pos + t_op @ sigma
-        return np.concatenate([pos - dt * membrane_velocity(f, False), stretch @ pos])
+        return np.concatenate([pos - gamma * membrane_velocity(f, False), stretch @ pos])
 
     # The preconditioner: the same step with the boundary-integral engine's mobility.
     mobility = _mobility(curve, viscosity_ratio)
     matrix = np.zeros((3 * n, 3 * n))
-    matrix[:2 * n, :2 * n] = np.eye(2 * n) - dt * mobility @ k_op
-    matrix[:2 * n, 2 * n:] = -dt * mobility @ t_op
+    matrix[:2 * n, :2 * n] = np.eye(2 * n) - gamma * mobility @ k_op
+    matrix[:2 * n, 2 * n:] = -gamma * mobility @ t_op
     matrix[2 * n:, :2 * n] = stretch
     # A circle's uniform tension moves nothing (its force is a pressure): the matrix is then
     # singular in that direction. A relative 1e-10 on the tension block keeps its factors

@@ -1,8 +1,7 @@
 """Incompressible flow on a staggered (MAC) grid: the fluid part of the level-set engine.
 
-Status: a building block of the Eulerian engine (docs/levelset.md). The interface
-transport (jet.py, reinit.py, contour.py) exists, the membrane forces and their coupling
-do not yet, so there is no ``engine = "levelset"``. Verified in tests/test_levelset_fluid.py.
+The flow part of ``engine = "levelset"`` (docs/levelset.md). Verified in
+tests/test_levelset_fluid.py.
 
 Setting. A box x in [0, L_x) (periodic) by y in [-L_y/2, L_y/2] between walls moving with
 velocities ``wall_speed * (+-L_y/2)`` (simple shear of unit rate for wall_speed = 1).

@@ -1,7 +1,7 @@
 """Gradient-augmented ("jet") level-set transport (Nave, Rosales & Seibold, JCP 2010).
 
-Status: a building block of the Eulerian engine, verified on its own
-(tests/test_levelset_jet.py); docs/levelset.md says what is missing.
+The interface transport of ``engine = "levelset"``, verified on its own
+(tests/test_levelset_jet.py).
 
 The level set phi is carried with its gradient and cross derivative at the grid nodes,
 the jet J = (phi, phi_x, phi_y, phi_xy). Between nodes phi is the bicubic Hermite

@@ -19,11 +19,17 @@ A step from t_n to t_n + dt:
    low-passed zero set (:func:`.reinit.reinitialise`, ``levelset.filter_cells``) and the
    labels are extended along normals (:func:`.material.extend`).
 
-The scheme is first order in time (SBDF1). A monitor checks the area before correction and
-the length against their initial values, the finiteness of the state and the convergence of
-the coupled solve; a failure stops the run with ``failed: <reason>`` and keeps what was
-computed. The whole state is checkpointed atomically every ``numerics.checkpoint_every``
-steps; a killed run resumes from it and ends bitwise as an uninterrupted one.
+The scheme is first order in time (SBDF1) with ``levelset.order = 1`` (the default). With
+``levelset.order = 2`` (SBDF2; docs/levelset.md, "Time scheme") the history is
+the last step's transport velocity w^n: step 4 is taken on the geometry X* = X^n + dt R w^n
+(R the surface force's reading; the points keep their labels) with
+X^(n+1) = X* + (2 dt/3) R (u^(n+1) - w^n), and step 5 carries the jets with
+w^(n+1) = w^n/3 + 2 u^(n+1)/3; the first step is SBDF1. A monitor checks the area before
+correction and the length against their initial values, the finiteness of the state and
+the convergence of the coupled solve; a failure stops the run with ``failed: <reason>`` and
+keeps what was computed. The whole state is checkpointed atomically every
+``numerics.checkpoint_every`` steps; a killed run resumes from it and ends bitwise as an
+uninterrupted one.
 """
 
 from __future__ import annotations
@@ -48,10 +54,10 @@ from ..bim.run import material_fields, trajectory
 from .contour import zero_contour
 from .coupling import coupled_step
 from .fluid import FlowSolver, FlowState, Grid, velocity_at
-from .jet import Jet, NodeGrid, advect_all, hermite
+from .jet import Jet, NodeGrid, advect_all, hermite, trace_back
 from .material import extend, label_jets
 from .reinit import ClosedCurve, distance_jet, reinitialise
-from .surface_force import DELTA_HALF_WIDTH, smoothed_heaviside
+from .surface_force import DELTA_HALF_WIDTH, SurfaceForce, smoothed_heaviside
 
 Array = NDArray[np.float64]
 Progress = Callable[[float], None]
@@ -78,6 +84,7 @@ class _State:
     flow: FlowState
     multiplier: Array
     tension: Array  # of the last step (NaN before the first)
+    drift: FlowState | None = None  # SBDF2: the last step's transport velocity w^n
     step: int = 0
     status: str = "complete"
     correction: float = 0.0  # area added by the corrections since the last frame
@@ -96,6 +103,8 @@ class _State:
             values = getattr(f, name)
             arrays[f"frames_{name}"] = np.stack(values) if values else np.zeros((0,))
         p_force = np.zeros_like(self.flow.p) if self.flow.p_force is None else self.flow.p_force
+        if self.drift is not None:
+            arrays.update(drift_u=self.drift.u, drift_v=self.drift.v)
         save_arrays_atomically(path, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p,
                                p_force=p_force, multiplier=self.multiplier,
                                tension=self.tension, step=self.step, status=self.status,
@@ -116,7 +125,9 @@ class _State:
             frames.correction = [float(c) for c in frames.correction]
             frames.field_time = [float(t) for t in frames.field_time]
             flow = FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy(), d["p_force"].copy())
-            return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(),
+            drift = (FlowState(d["drift_u"].copy(), d["drift_v"].copy(), flow.p)
+                     if "drift_u" in d else None)
+            return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(), drift,
                        int(d["step"]), str(d["status"]), float(d["correction"]), frames)
 
 
@@ -237,19 +248,42 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
             save_fields(t)
         if state.step == n_steps:
             break
+        if state.drift is None:  # SBDF1 (and the first step of SBDF2)
+            gamma, drift, phi_at = dt, None, (xc, yc)
+        else:
+            # SBDF2: the geometry extrapolated by the last transport velocity w^n; the points
+            # keep their labels, which the flow carries with them. They are not redistributed
+            # in arclength: the element lengths of X* carry the stretching of the last step,
+            # which the inextensibility constraint on X^(n+1) then undoes. (Redistributed,
+            # the constraint only asked the new velocity to stretch the membrane as w^n did,
+            # and the steady angle drifted with dt: docs/levelset.md, "Time scheme".)
+            wx, wy = SurfaceForce.on(grid, x, y).read(state.drift.u, state.drift.v[1:-1])
+            x, y = x + dt * wx, y + dt * wy
+            curve = Curve.from_points(x, y)
+            gamma, drift = 2.0 * dt / 3.0, (state.drift.u, state.drift.v)
+            # The viscosity of the level set carried on by w^n: its value at the feet.
+            w = partial(velocity_at, grid, state.drift, wall_speed=flow.wall_speed)
+            phi_at = trace_back(w, xc, yc, dt)[:2] if lam != 1.0 else (xc, yc)
         b, h = material_fields([config], labels[None], curve.speed[None])
-        mu = lam + (1.0 - lam) * smoothed_heaviside(hermite(nodes, state.jets["phi"], xc,
-                                                            yc)[0], eps)
+        mu = lam + (1.0 - lam) * smoothed_heaviside(hermite(nodes, state.jets["phi"],
+                                                            *phi_at)[0], eps)
         result = coupled_step(flow, state.flow, mu, x, y, b[0], h[0], phys.capillary, lam,
-                              setup.length0, dt, state.multiplier, ls.linear_tol)
+                              setup.length0, dt, state.multiplier, ls.linear_tol,
+                              gamma=gamma, drift=drift)
         if not result.converged:
             state.status = (f"failed: the coupled solve did not reach levelset.linear_tol at "
                             f"t = {t:.6g}")
             break
         state.flow, state.multiplier, state.tension = (result.flow, result.multiplier,
                                                        result.tension)
-
-        velocity = partial(velocity_at, grid, result.flow, wall_speed=flow.wall_speed)
+        transport = result.flow
+        if ls.order == 2:
+            # w^(n+1) = w^n / 3 + 2 u^(n+1) / 3 (= u^(n+1) after an SBDF1 step)
+            old = result.flow if state.drift is None else state.drift
+            transport = FlowState((old.u + 2.0 * result.flow.u) / 3.0,
+                                  (old.v + 2.0 * result.flow.v) / 3.0, result.flow.p)
+            state.drift = transport
+        velocity = partial(velocity_at, grid, transport, wall_speed=flow.wall_speed)
         state.jets = dict(zip(_JETS, advect_all(nodes, [state.jets[k] for k in _JETS],
                                                 velocity, dt), strict=True))
         state.step += 1
@@ -273,7 +307,7 @@ def _trajectory(config: Config, setup: _Setup, frames: _Frames, status: str) -> 
     ds["area_correction"] = ("time", np.array(frames.correction))
     ds["area_correction"].attrs["long_name"] = (
         "area added by the global area correction since the previous frame")
-    ds.attrs["scheme"] = "SBDF1"
+    ds.attrs["scheme"] = f"SBDF{config.levelset.order}"
     ds.attrs["grid"] = f"{setup.grid.nx} x {setup.grid.ny}, h = {setup.grid.h:.6g}"
     if frames.field_time:
         g = setup.grid
