@@ -306,10 +306,79 @@ def confinement() -> None:
               f" as h halves (order {np.log2(abs(errors[0] / errors[1])):.2f})")
 
 
+def scheme() -> None:
+    print("## The SBDF2 membrane step (levelset.order = 2) against SBDF1, 64^2, box 8")
+    paper = {"Q": 3.0, "C": 1.0, "lambda": 1.0, "eps": 0.01, "kappa_bar_over_C": 0.8, "M": 2}
+    for order, dt in ((1, 0.02), (2, 0.02), (2, 0.01), (2, 0.005)):
+        ds, wall = simulate(f"fig3a_k0.8_n64_o{order}_dt{dt:g}", parse_config({
+            "engine": "levelset", "paper": paper, "output": {"save_every": 1},
+            "numerics": {"dt": dt, "t_end": 4 * np.pi},
+            "levelset": {"cells": 64, "order": order}}))
+        phi = ds["inclination_angle"].values[ds["time"].values > 4.0]
+        print(f"  Fig. 3a, SBDF{order}, dt {dt:g}: swing {np.ptp(phi):.3f} ({phi.min():.3f} to "
+              f"{phi.max():.3f}) for t > 4, membrane rotation rate {rotation_rate(ds):.4f}, "
+              f"status {ds.attrs['status']}, {wall:.0f} s")
+    steps = (0.04, 0.02, 0.01, 0.005)
+    for order in (1, 2):
+        angles = [float(simulate(f"fig3a_k0.8_n64_t2_o{order}_dt{dt:g}", parse_config({
+            "engine": "levelset", "paper": paper, "output": {"save_every": 50},
+            "numerics": {"dt": dt, "t_end": 2.0},
+            "levelset": {"cells": 64, "order": order}}))[0]["inclination_angle"][-1])
+            for dt in steps]
+        changes = np.diff(angles)
+        print(f"  Fig. 3a, SBDF{order}: angle at t = 2 for dt 0.04 ... 0.005: "
+              + ", ".join(f"{a:.6f}" for a in angles) + "; changes "
+              + ", ".join(f"{c:+.2e}" for c in changes) + "; orders "
+              + ", ".join(f"{o:.2f}" for o in np.log2(changes[:-1] / changes[1:])))
+    for order in (1, 2):
+        angles = [steady(simulate(f"ca0.1_ra0.9_n64_o{order}_dt{dt:g}", config(
+            "levelset", {"reduced_area": 0.9, "capillary": 0.1}, {"t_end": 6.0, "dt": dt},
+            output={"save_every": 10}, levelset={"order": order}))[0])[0] for dt in steps]
+        print(f"  R_A 0.9, Ca 0.1, SBDF{order}: angle at t = 6 for dt 0.04 ... 0.005: "
+              + ", ".join(f"{a:.5f}" for a in angles))
+    ref, _ = simulate("bim_ca0.1_ra0.9", config("bim", {"reduced_area": 0.9, "capillary": 0.1},
+                                                {"t_end": 6.0}))
+    print(f"  R_A 0.9, Ca 0.1, BIM: {steady(ref)[0]:.5f}")
+    # The stiff tank-treading of test_stiff_membrane_tank_treads_at_the_boundary_integral_rate
+    physics = {"reduced_area": 0.99, "capillary": 0.01}
+    ref, _ = simulate("bim_ca0.01_ra0.99", config("bim", physics, {"t_end": 1.0}))
+
+    def rate(d: xr.Dataset) -> float:
+        late = d["time"].values >= 0.4
+        return float(np.polyfit(d["time"].values[late], d["material_phase"].values[late], 1)[0])
+
+    for order, dt in ((1, 0.02), (1, 0.01), (2, 0.02), (2, 0.01)):
+        ds, _ = simulate(f"ca0.01_ra0.99_n64_o{order}_dt{dt:g}", config(
+            "levelset", physics, {"t_end": 1.0, "dt": dt}, levelset={"order": order}))
+        print(f"  R_A 0.99, Ca 0.01, SBDF{order}, dt {dt:g}: membrane rotation rate "
+              f"{rate(ds):.4f} (BIM {rate(ref):.4f}, {100 * (rate(ds) / rate(ref) - 1):+.1f} %)")
+    # The relaxation of test_relaxation_at_rest_never_increases_the_bending_energy
+    for order in (1, 2):
+        ds, _ = simulate(f"relax_ra0.8_n128_t1_o{order}", config(
+            "levelset", {"reduced_area": 0.8, "flow": "none", "capillary": 1.0},
+            {"t_end": 1.0, "dt": 0.05}, levelset={"cells": 128, "order": order}))
+        curve = Curve.from_points(ds["x"].values, ds["y"].values)
+        energy = bending_energy(curve, ds["bending"].values, ds["spontaneous_curvature"].values)
+        rises = np.diff(energy) / energy[0]
+        print(f"  relaxation R_A 0.8, Ca 1, 128^2, dt 0.05, SBDF{order}: energy {energy[0]:.5f} "
+              f"-> {energy[-1]:.5f}; largest rise {rises.max():+.1e} relative, after frame "
+              f"{int(np.argmax(rises))} (the level set is reinitialised every 10 steps)")
+    # High lambda at R_A 0.8, 128^2 (the tumbling study's runs, with SBDF2)
+    for lam in (5.0, 5.5, 6.0):
+        ds, wall = simulate(f"lam_levelset_{lam:g}_n128_o2", config(
+            "levelset", {"reduced_area": 0.8, "viscosity_ratio": lam},
+            {"t_end": 40.0, "dt": 0.02}, output={"save_every": 10},
+            levelset={"cells": 128, "order": 2}))
+        t, phi = ds["time"].values, ds["inclination_angle"].values
+        motion, value = flip_or_settle(t, phi)
+        print(f"  R_A 0.8, lambda {lam:g}, 128^2, SBDF2: {motion} ({value:.4g}), final angle "
+              f"{phi[-1]:.4f}, status {ds.attrs['status']}, {wall:.0f} s")
+
+
 STUDIES = {"viscous_solver": viscous_solver, "tank_treading": tank_treading,
            "time_step": time_step, "reynolds": reynolds,
            "relaxation": relaxation, "figures": figures, "contrast": contrast,
-           "tumbling": tumbling, "confinement": confinement}
+           "tumbling": tumbling, "confinement": confinement, "scheme": scheme}
 
 if __name__ == "__main__":
     OUT.mkdir(parents=True, exist_ok=True)

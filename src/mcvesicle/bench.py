@@ -5,6 +5,7 @@ BLAS is limited to one thread, so the numbers are per core.
 
 from __future__ import annotations
 
+import itertools
 import os
 import platform
 import time
@@ -122,16 +123,17 @@ def bim_rows() -> list[Row]:
 
 def levelset_rows() -> list[Row]:
     """Time per step of the level-set engine at 64^2, 128^2 and 256^2 (R_A 0.9 in shear,
-    box 8 x 8, dt 0.02), from progress marks after the first step (start-up excluded)."""
+    box 8 x 8, dt 0.02), SBDF1 and SBDF2, from progress marks after the first step (start-up
+    excluded)."""
     from .config import parse_config
     from .engines.levelset.run import run_levelset
 
     rows = []
-    for cells, steps in ((64, 21), (128, 11), (256, 6)):
+    for (cells, steps), order in itertools.product(((64, 21), (128, 11), (256, 6)), (1, 2)):
         cfg = parse_config({
             "engine": "levelset", "physics": {"reduced_area": 0.9, "capillary": 10.0},
             "initial": {"kind": "ellipse"}, "numerics": {"dt": 0.02, "t_end": 0.02 * steps},
-            "levelset": {"cells": cells}, "output": {"save_every": steps}})
+            "levelset": {"cells": cells, "order": order}, "output": {"save_every": steps}})
         marks: list[tuple[float, float]] = []
 
         def mark(fraction: float, marks: list[tuple[float, float]] = marks) -> None:
@@ -140,7 +142,8 @@ def levelset_rows() -> list[Row]:
         run_levelset(cfg, progress=mark)
         (f0, t0), (f1, t1) = marks[0], marks[-2]  # the last mark is the final report
         per_step = (t1 - t0) / ((f1 - f0) * steps)
-        rows.append((f"levelset, time per step, {cells}^2 (N {cfg.levelset.membrane_points})",
+        rows.append((f"levelset, time per step, {cells}^2 (N {cfg.levelset.membrane_points}), "
+                     f"SBDF{order}",
                      f"{per_step:.3f} s",
                      f"a strain-20 run (1000 steps): about {1000 * per_step / 60:.0f} min"))
     return rows
