@@ -218,6 +218,7 @@ def test_checkpoint_resume_is_bitwise(tmp_path, order):
     ({"levelset": {"box": [8.0, 5.1], "cells": 64}}, "levelset: box height"),
     ({"initial": {"center": [0.0, 3.0]}}, "initial.center"),
     ({"membrane": {"bending": [{"mode": 20, "amplitude": 0.1}]}}, "levelset.cells"),
+    ({"levelset": {"order": 3}}, "levelset.order: Input should be 1 or 2"),
 ])
 def test_bad_levelset_configurations_are_refused(change, message):
     data = {"engine": "levelset", "physics": {"reduced_area": 0.9, "capillary": 1.0}}
