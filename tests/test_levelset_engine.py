@@ -187,10 +187,44 @@ def test_second_order_membrane_step_converges_at_second_order_in_time():
     assert abs(limits[0] - limits[1]) < 1e-3, (angle, limits)
 
 
+def test_a_vesicle_moved_by_whole_cells_is_the_same_run_moved():
+    """Started two cells right of the middle, the vesicle is rolled back to it (an exact
+    symmetry of the periodic box) and the run is the centred one moved by two cells: to
+    1.2e-6 over ten steps, not to rounding. The two initial level sets differ in their last
+    digits, which on the medial axis of the ellipse (where the distance has a kink) picks
+    other closest points and changes the transported level set there by 1e-4; a roll off by
+    a cell would differ by 0.1."""
+    runs = [run_levelset(levelset({"reduced_area": 0.9}, {"t_end": 0.2, "dt": 0.02},
+                                  initial={"kind": "ellipse", "center": [cx, 0.0]},
+                                  levelset={"order": 2}))
+            for cx in (0.0, 2 * 8.0 / 64)]
+    assert runs[1].attrs["status"] == "complete"
+    assert np.max(np.abs(runs[1]["x"].values - runs[0]["x"].values - 0.25)) < 1e-5
+    assert np.max(np.abs(runs[1]["y"].values - runs[0]["y"].values)) < 1e-5
+    assert np.max(np.abs(runs[1]["inclination_angle"].values
+                         - runs[0]["inclination_angle"].values)) < 1e-5
+
+
+def test_an_off_centre_vesicle_is_followed_across_the_periodic_boundary():
+    """At y = 1 in the shear the vesicle drifts right at about the local speed 1 and
+    reaches the periodic boundary of the 8-wide box near t = 2.7, where the run used to stop
+    (area error 0.0145 at t = 2.66): the grid is rolled by whole cells to keep it in the
+    middle, and its positions continue past the box."""
+    ds = run_levelset(levelset({"reduced_area": 0.9}, {"t_end": 4.0, "dt": 0.02},
+                               initial={"kind": "ellipse", "center": [0.0, 1.0]},
+                               output={"save_every": 25}))
+    assert ds.attrs["status"] == "complete"
+    centroid = ds["x"].values.mean(axis=1)
+    assert centroid[-1] > 8.0 and np.all(np.diff(centroid) > 0.4)  # 0.5 per frame at speed 1
+    assert np.max(np.abs(ds["length"].values / ds["length"].values[0] - 1)) < 1e-3
+
+
 @pytest.mark.parametrize("order", [1, 2])
 def test_checkpoint_resume_is_bitwise(tmp_path, order):
+    # Off the middle, so that the grid is rolled (recentred) while the run goes.
     cfg = levelset({"reduced_area": 0.9}, {"t_end": 0.3, "dt": 0.02, "checkpoint_every": 4},
                    membrane={"bending": [{"mode": 2, "amplitude": 0.2}]},
+                   initial={"kind": "ellipse", "center": [0.0, 2.0]},
                    levelset={"reinit_every": 3, "order": order})
     reference = run_levelset(cfg)
     ckpt = tmp_path / "run.ckpt"

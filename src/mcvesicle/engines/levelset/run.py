@@ -1,6 +1,7 @@
 """Run the Eulerian level-set engine (``engine = "levelset"``).
 
-A step from t_n to t_n + dt:
+A step from t_n to t_n + dt (after the grid fields are rolled by whole cells in x to keep
+the vesicle in the middle of the periodic box, :meth:`_State.recentre`):
 
 1. the membrane is the zero contour of the level-set jet, sampled at N points equally
    spaced in arclength (:func:`.contour.zero_contour`); their material labels theta0 come
@@ -85,6 +86,7 @@ class _State:
     multiplier: Array
     tension: Array  # of the last step (NaN before the first)
     drift: FlowState | None = None  # SBDF2: the last step's transport velocity w^n
+    shift: int = 0  # cells the grid fields were rolled by in x to keep the vesicle centred
     step: int = 0
     status: str = "complete"
     correction: float = 0.0  # area added by the corrections since the last frame
@@ -107,7 +109,8 @@ class _State:
             arrays.update(drift_u=self.drift.u, drift_v=self.drift.v)
         save_arrays_atomically(path, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p,
                                p_force=p_force, multiplier=self.multiplier,
-                               tension=self.tension, step=self.step, status=self.status,
+                               tension=self.tension, shift=self.shift, step=self.step,
+                               status=self.status,
                                correction=self.correction)
 
     @classmethod
@@ -128,7 +131,35 @@ class _State:
             drift = (FlowState(d["drift_u"].copy(), d["drift_v"].copy(), flow.p)
                      if "drift_u" in d else None)
             return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(), drift,
-                       int(d["step"]), str(d["status"]), float(d["correction"]), frames)
+                       int(d["shift"]) if "shift" in d else 0, int(d["step"]),
+                       str(d["status"]), float(d["correction"]), frames)
+
+    def recentre(self, nodes: NodeGrid) -> None:
+        """Roll every grid field by whole cells in x so that the vesicle's centroid is
+        within half a cell of the box's middle.
+
+        The box is periodic in x and the walls do not depend on x, so a roll by whole cells
+        is an exact symmetry of the discrete problem; it keeps a vesicle that drifts (off
+        the centre line of a shear flow) from straddling the periodic boundary, which the
+        contour and the surface force do not handle.
+        """
+        x = nodes.nodes()[0]
+        inside = self.jets["phi"].phi < 0
+        if not np.any(inside):
+            return  # the contour reports the degenerate shape
+        k = round((nodes.width / 2 - float(np.mean(x[inside]))) / nodes.h)
+        if k == 0:
+            return
+        roll = partial(np.roll, shift=k, axis=1)
+        self.jets = {name: Jet(*(roll(getattr(jet, part))
+                                 for part in ("phi", "phi_x", "phi_y", "phi_xy")))
+                     for name, jet in self.jets.items()}
+        f = self.flow
+        self.flow = FlowState(roll(f.u), roll(f.v), roll(f.p),
+                              None if f.p_force is None else roll(f.p_force))
+        if self.drift is not None:
+            self.drift = FlowState(roll(self.drift.u), roll(self.drift.v), roll(self.drift.p))
+        self.shift += k
 
 
 @dataclass(frozen=True)
@@ -210,21 +241,23 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
 
     def save_frame(t: float, x: Array, y: Array, labels: Array, sigma: Array) -> None:
         frames.time.append(t)
-        frames.positions.append(np.concatenate([x, y]))
+        frames.positions.append(np.concatenate([x - state.shift * grid.h, y]))
         frames.tension.append(sigma.copy())
         frames.labels.append(labels.copy())
         frames.correction.append(state.correction)
         state.correction = 0.0
 
     def save_fields(t: float) -> None:
+        back = partial(np.roll, shift=-state.shift, axis=1)  # to the box's own frame
         uc, vc = _centres_velocity(state.flow)
         frames.field_time.append(t)
-        frames.phi.append(state.jets["phi"].phi.copy())
-        frames.u.append(uc)
-        frames.v.append(vc)
+        frames.phi.append(back(state.jets["phi"].phi))
+        frames.u.append(back(uc))
+        frames.v.append(back(vc))
 
     while state.status == "complete":
         t = state.step * dt
+        state.recentre(nodes)
         try:
             x, y, labels, area_err = membrane()
         except DegenerateShapeError as err:

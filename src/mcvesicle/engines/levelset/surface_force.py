@@ -59,12 +59,18 @@ def smoothed_delta(d: Array, eps: float) -> Array:
 
 
 def _signed_distance(curve: ClosedCurve, sample: CurveSample, qx: Array, qy: Array,
-                     reach: float) -> tuple[NDArray[np.bool_], Array, Array, Array]:
+                     reach: float, far_sides: bool = True
+                     ) -> tuple[NDArray[np.bool_], Array, Array, Array]:
     """For flat points: which are within ``reach`` of the curve, and for those the
     closest-point parameter alpha, the signed distance d (outside positive) and the unit
-    tangent (2, m) there; farther points get only their side, as d = +-inf."""
+    tangent (2, m) there; farther points get only their side, as d = +-inf (or d = +inf
+    without ``far_sides``, which lets the search stop at ``reach``: most of the grid is far)."""
     q = np.stack([qx, qy], axis=-1)
-    near_d, _, _, side = sample.nearest(q)
+    if far_sides:
+        near_d, _, _, side = sample.nearest(q)
+    else:
+        near_d = sample.tree.query(q, distance_upper_bound=reach)[0]
+        side = np.ones(near_d.size)
     near = near_d < reach
     alpha, p, normal = curve.project(qx[near], qy[near])
     d = side * np.inf
@@ -117,7 +123,7 @@ class SurfaceForce:
             ("v", (grid.v_points[0][1:-1], grid.v_points[1][1:-1]), grad_v, 1),
         ):
             near, alpha, d, tangent = _signed_distance(curve, sample, qx.ravel(), qy.ravel(),
-                                                       reach)
+                                                       reach, far_sides=False)
             index = np.flatnonzero(near)
             basis = cardinal(alpha[:, None] - nodes[None, :], n)
             w_normal = grad.ravel()[index][:, None] * basis
