@@ -149,6 +149,33 @@ def levelset_rows() -> list[Row]:
     return rows
 
 
+def surface_force_rows() -> list[Row]:
+    """One construction of the level-set engine's surface force for an ellipse of semi-axes
+    1.4 and 0.7 in the 8 x 8 box, at the engine's point count, best of five (SBDF2 makes one
+    more per step)."""
+    from .config import LevelSet
+    from .engines.levelset.fluid import Grid
+    from .engines.levelset.surface_force import SurfaceForce
+    from .geometry import Curve, interpolate_periodic, resample_equal_arclength
+
+    rows = []
+    theta = 2 * np.pi * np.arange(512) / 512
+    x, y = 4.0 + 1.4 * np.cos(theta), 0.7 * np.sin(theta)
+    for cells in (128, 256):
+        n = LevelSet(cells=cells).membrane_points
+        alpha = resample_equal_arclength(Curve.from_points(x, y), n)
+        px, py = interpolate_periodic(x, alpha), interpolate_periodic(y, alpha)
+        grid = Grid(cells, cells, 8.0)
+        times = []
+        for _ in range(6):  # the first warms up
+            start = time.perf_counter()
+            SurfaceForce.on(grid, px, py)
+            times.append(time.perf_counter() - start)
+        rows.append((f"levelset, surface-force construction, {cells}^2 (N {n})",
+                     f"{min(times[1:]) * 1e3:.0f} ms", "best of 5"))
+    return rows
+
+
 def _cpu() -> str:
     try:
         with open("/proc/cpuinfo", encoding="utf-8") as fh:
@@ -169,7 +196,7 @@ def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim", "levelset")) -> 
         if "bim" in engines:
             rows += bim_rows()
         if "levelset" in engines:
-            rows += levelset_rows()
+            rows += levelset_rows() + surface_force_rows()
     lines = [
         f"machine: {platform.machine()}, {_cpu()}, {os.cpu_count()} cores, "
         f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "
