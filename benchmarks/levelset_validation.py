@@ -39,9 +39,10 @@ def config(engine: str, physics: dict, numerics: dict, **tables: dict):
 
 
 def simulate(name: str, cfg) -> tuple[xr.Dataset, float]:
-    """The run's trajectory (from OUT if there) and its wall time in seconds."""
+    """The run's trajectory (from OUT if it is there with the same configuration, so a run
+    of an older default is redone) and its wall time in seconds."""
     path = OUT / f"{name}.nc"
-    if not path.is_file():
+    if not path.is_file() or read_trajectory(path).attrs["config"] != cfg.to_toml():
         start = time.perf_counter()
         ds = run(cfg)
         ds.attrs["wall_time"] = time.perf_counter() - start
@@ -172,7 +173,6 @@ def contrast() -> None:
 
 def tumbling() -> None:
     print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40 (BIM 120)")
-    stronger = {"cells": 128, "filter_cells": 6.0, "reinit_every": 5}
     histories = {}
     # Near the threshold the angle falls for a long time before a flip (the BIM at lambda
     # 4.5 flips near t = 70), so the BIM, which is cheap, runs to t = 120.
@@ -180,11 +180,9 @@ def tumbling() -> None:
             ("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}, "_t120", 120.0),
             ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128",
              40.0),
-            ("levelset", (5.5, 6.0), {"levelset": stronger}, "_n128_r5f6", 40.0),
             # the walls twice as far, at the spacing of 128^2 in the 8 x 8 box
             ("levelset", (5.0,), {"levelset": {"cells": 256, "box": [16.0, 16.0]}},
-             "_n256_box16", 40.0),
-            ("levelset", (6.0,), {"levelset": {"cells": 256}}, "_n256", 40.0)):
+             "_n256_box16", 40.0)):
         for lam in lams:
             name = f"lam_{engine}_{lam:g}{suffix}"
             ds, _ = simulate(name, config(
@@ -363,16 +361,15 @@ def scheme() -> None:
         print(f"  relaxation R_A 0.8, Ca 1, 128^2, dt 0.05, SBDF{order}: energy {energy[0]:.5f} "
               f"-> {energy[-1]:.5f}; largest rise {rises.max():+.1e} relative, after frame "
               f"{int(np.argmax(rises))} (the level set is reinitialised every 10 steps)")
-    # High lambda at R_A 0.8, 128^2 (the tumbling study's runs, with SBDF2)
-    for lam in (5.0, 5.5, 6.0):
-        ds, wall = simulate(f"lam_levelset_{lam:g}_n128_o2", config(
-            "levelset", {"reduced_area": 0.8, "viscosity_ratio": lam},
-            {"t_end": 40.0, "dt": 0.02}, output={"save_every": 10},
-            levelset={"cells": 128, "order": 2}))
-        t, phi = ds["time"].values, ds["inclination_angle"].values
-        motion, value = flip_or_settle(t, phi)
-        print(f"  R_A 0.8, lambda {lam:g}, 128^2, SBDF2: {motion} ({value:.4g}), final angle "
-              f"{phi[-1]:.4f}, status {ds.attrs['status']}, {wall:.0f} s")
+    # High lambda at R_A 0.8, 128^2: the tumbling study's run at lambda 6 with SBDF1
+    ds, wall = simulate("lam_levelset_6_n128_o1", config(
+        "levelset", {"reduced_area": 0.8, "viscosity_ratio": 6.0},
+        {"t_end": 40.0, "dt": 0.02}, output={"save_every": 10},
+        levelset={"cells": 128, "order": 1}))
+    t, phi = ds["time"].values, ds["inclination_angle"].values
+    motion, value = flip_or_settle(t, phi)
+    print(f"  R_A 0.8, lambda 6, 128^2, SBDF1: {motion} ({value:.4g}), final angle "
+          f"{phi[-1]:.4f}, status {ds.attrs['status']} at t = {t[-1]:.1f}, {wall:.0f} s")
 
 
 STUDIES = {"viscous_solver": viscous_solver, "tank_treading": tank_treading,

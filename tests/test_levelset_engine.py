@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from scipy import ndimage
 
 from mcvesicle.config import parse_config
 from mcvesicle.engines.bim.run import run_bim
@@ -14,7 +15,7 @@ from mcvesicle.engines.levelset.fluid import FlowSolver, Grid
 from mcvesicle.engines.levelset.jet import NodeGrid
 from mcvesicle.engines.levelset.reinit import ClosedCurve, distance_jet
 from mcvesicle.engines.levelset.run import run_levelset
-from mcvesicle.engines.levelset.surface_force import SurfaceForce
+from mcvesicle.engines.levelset.surface_force import SurfaceForce, _far_sides, _signed_distance
 from mcvesicle.errors import ConfigError
 from mcvesicle.geometry import Curve
 from mcvesicle.membrane import bending_energy
@@ -58,6 +59,29 @@ def test_surface_force_reads_back_with_its_adjoint_at_second_order():
     assert np.all(orders > 1.5), (errors, orders)
 
 
+def test_cells_off_the_band_get_their_side_from_their_region():
+    """The side of every cell off the surface force's band, decided once per connected
+    region, is the winding number's, for a peanut whose inside the band cuts in two."""
+    grid = Grid(128, 128, 8.0)
+    n = 64
+    t = 2 * np.pi * np.arange(n) / n
+    r = 1.0 + 0.8 * np.cos(2 * t)  # a peanut: its waist (0.36) is narrower than the band
+    x, y = 4.0 + 1.6 * r * np.cos(t), 0.9 * r * np.sin(t)
+    curve = ClosedCurve(x, y)
+    sample = curve.sample(8 * n)
+    xc, yc = grid.centres
+    reach = 3.5 * grid.h
+    near = _signed_distance(curve, sample, xc.ravel(), yc.ravel(), reach)[0].reshape(xc.shape)
+    side = _far_sides(sample, near, xc, yc)
+    p = curve.evaluate(2 * np.pi * np.arange(16 * n) / (16 * n))[0]
+    dx, dy = p[0][None] - xc.reshape(-1, 1), p[1][None] - yc.reshape(-1, 1)
+    turn = np.angle((dx + 1j * dy) / np.roll(dx + 1j * dy, 1, axis=1)).sum(axis=1)
+    inside = (np.abs(turn) > np.pi).reshape(xc.shape)  # winding number 1 or 0
+    assert ndimage.label(~near & inside)[1] == 2  # the band cuts the inside in two
+    assert np.array_equal(side[~near] < 0, inside[~near])
+    assert np.all(side[near] == 1.0)
+
+
 def test_circle_at_rest_has_spurious_velocities_falling_with_the_grid():
     """An exact circle at rest with uniform bending (Ca = 1): the flow it drives is spurious.
     The normal force is spread as a discrete gradient and its gradient part goes to the
@@ -90,11 +114,14 @@ def test_circle_at_rest_has_spurious_velocities_falling_with_the_grid():
 
 def test_stiff_membrane_tank_treads_at_the_boundary_integral_rate():
     """Ca = 0.01, R_A = 0.99, dt = 0.02: the membrane's mean angular velocity agrees with the
-    boundary-integral engine's (second order, dt 0.01) within 2 % (measured 0.9 %). With the
-    whole displacement in the implicit bending it was half of it (the sliding points turn the
-    frozen-geometry force: a torque of order dt/Ca; coupling.slide_remover)."""
+    boundary-integral engine's (second order, dt 0.01) within 2 %. Measured: SBDF2 (the
+    default) 0.9 % slow at dt 0.02 and 0.01 alike, the grid's error at 64^2; SBDF1 0.9 % fast
+    at dt 0.02, its time error. With the whole displacement in the implicit bending it was
+    half of it (the sliding points turn the frozen-geometry force: a torque of order dt/Ca;
+    coupling.slide_remover)."""
     physics = {"reduced_area": 0.99, "capillary": 0.01}
     ds = run_levelset(levelset(physics, {"t_end": 1.0, "dt": 0.02}))
+    assert ds.attrs["scheme"] == "SBDF2"
     ref = run_bim(parse_config({"engine": "bim", "physics": physics,
                                 "initial": {"kind": "ellipse"},
                                 "numerics": {"t_end": 1.0, "dt": 0.01}}))
@@ -107,19 +134,22 @@ def test_stiff_membrane_tank_treads_at_the_boundary_integral_rate():
     assert abs(rate(ds) / rate(ref) - 1) < 0.02, (rate(ds), rate(ref))
 
 
-def test_relaxation_at_rest_never_increases_the_bending_energy():
+@pytest.mark.parametrize(("order", "rise"), [(1, 1e-6), (2, 5e-6)])
+def test_relaxation_at_rest_never_increases_the_bending_energy(order, rise):
     """An ellipse of reduced area 0.8 between walls at rest relaxes: at 128^2 its bending
-    energy never increases by more than the precision of the contour it is computed from
-    (1e-6 relative; measured 2.6e-7 while the energy falls by 12 %), and area and length
-    drift little. (At 64^2 the tips have a radius of two cells, and the low-pass of the
+    energy falls by 12 % to t = 1, and area and length drift little. With SBDF1 it never
+    increases by more than the precision of the contour it is computed from (1e-6 relative;
+    measured 2.6e-7). BDF2 is not energy-decreasing step by step as backward Euler is: with
+    SBDF2 it rises once, by 1.8e-6, at a reinitialisation (bound 5e-6, still 2e4 times below
+    the fall). (At 64^2 the tips have a radius of two cells, and the low-pass of the
     interface at reinitialisation raises the energy by 3e-4 once.)"""
     cfg = levelset({"reduced_area": 0.8, "flow": "none", "capillary": 1.0},
-                   {"t_end": 1.0, "dt": 0.05}, levelset={"cells": 128})
+                   {"t_end": 1.0, "dt": 0.05}, levelset={"cells": 128, "order": order})
     ds = run_levelset(cfg)
     assert ds.attrs["status"] == "complete"
     curve = Curve.from_points(ds["x"].values, ds["y"].values)
     energy = bending_energy(curve, ds["bending"].values, ds["spontaneous_curvature"].values)
-    assert np.all(np.diff(energy) < 1e-6 * energy[0]), np.diff(energy)
+    assert np.all(np.diff(energy) < rise * energy[0]), np.diff(energy)
     assert energy[-1] < 0.97 * energy[0]
     area0 = float(ds["area"][0])
     drift = np.sum(np.abs(ds["area_correction"].values)) / area0

@@ -94,7 +94,7 @@ def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Arr
                  tol: float = 1e-9, maxiter: int = 80, gamma: float | None = None,
                  drift: tuple[Array, Array] | None = None) -> CoupledResult:
     """Advance the flow by dt and the membrane points by X^(n+1) = X* + gamma R (u^(n+1) - w)
-    (module docstring): SBDF1 with gamma = dt and no drift w (the default), SBDF2 with
+    (module docstring): SBDF1 with gamma = dt and no drift w (the defaults), SBDF2 with
     gamma = 2 dt / 3 and w the last step's transport velocity (u faces, v faces with the
     wall rows), both read with the surface force's adjoint R."""
     gamma = dt if gamma is None else gamma

@@ -20,8 +20,9 @@ the vesicle in the middle of the periodic box, :meth:`_State.recentre`):
    low-passed zero set (:func:`.reinit.reinitialise`, ``levelset.filter_cells``) and the
    labels are extended along normals (:func:`.material.extend`).
 
-The scheme is first order in time (SBDF1) with ``levelset.order = 1`` (the default). With
-``levelset.order = 2`` (SBDF2; docs/levelset.md, "Time scheme") the history is
+The membrane step is second order in time (SBDF2) with ``levelset.order = 2`` (the
+default; docs/levelset.md, "Time scheme") and first order (SBDF1, steps 1-5 as written) with
+``levelset.order = 1``. In SBDF2 the history is
 the last step's transport velocity w^n: step 4 is taken on the geometry X* = X^n + dt R w^n
 (R the surface force's reading; the points keep their labels) with
 X^(n+1) = X* + (2 dt/3) R (u^(n+1) - w^n), and step 5 carries the jets with

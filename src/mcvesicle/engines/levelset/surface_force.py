@@ -33,6 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
+from scipy import ndimage
 
 from ...geometry import Curve
 from .fluid import Grid
@@ -59,23 +60,32 @@ def smoothed_delta(d: Array, eps: float) -> Array:
 
 
 def _signed_distance(curve: ClosedCurve, sample: CurveSample, qx: Array, qy: Array,
-                     reach: float, far_sides: bool = True
-                     ) -> tuple[NDArray[np.bool_], Array, Array, Array]:
+                     reach: float) -> tuple[NDArray[np.bool_], Array, Array, Array]:
     """For flat points: which are within ``reach`` of the curve, and for those the
     closest-point parameter alpha, the signed distance d (outside positive) and the unit
-    tangent (2, m) there; farther points get only their side, as d = +-inf (or d = +inf
-    without ``far_sides``, which lets the search stop at ``reach``: most of the grid is far)."""
-    q = np.stack([qx, qy], axis=-1)
-    if far_sides:
-        near_d, _, _, side = sample.nearest(q)
-    else:
-        near_d = sample.tree.query(q, distance_upper_bound=reach)[0]
-        side = np.ones(near_d.size)
+    tangent (2, m) there; farther points get d = +inf (the search stops at ``reach``: most
+    of the grid is far)."""
+    near_d = sample.tree.query(np.stack([qx, qy], axis=-1), distance_upper_bound=reach)[0]
     near = near_d < reach
     alpha, p, normal = curve.project(qx[near], qy[near])
-    d = side * np.inf
+    d = np.full(qx.size, np.inf)
     d[near] = (qx[near] - p[0]) * normal[0] + (qy[near] - p[1]) * normal[1]
     return near, alpha, d, np.stack([-normal[1], normal[0]])
+
+
+def _far_sides(sample: CurveSample, near: NDArray[np.bool_], qx: Array, qy: Array) -> Array:
+    """+1 outside and -1 inside for the cells (2-D arrays) off the band ``near``; 1 on it.
+
+    The band is wider than a cell, so no chain of side-by-side cells off it crosses the
+    curve: every connected region off the band lies on one side, and one nearest-sample
+    query per region decides it (instead of one per cell)."""
+    regions, _ = ndimage.label(~near)
+    labels, first = np.unique(regions, return_index=True)
+    first, labels = first[labels > 0], labels[labels > 0]
+    q = np.stack([qx.ravel()[first], qy.ravel()[first]], axis=-1)
+    side = np.ones(labels.size + 1)
+    side[labels] = sample.nearest(q)[3]
+    return side[regions]
 
 
 @dataclass(frozen=True)
@@ -113,8 +123,10 @@ class SurfaceForce:
         # The fine sample is within ~h/8 of every curve point: a margin of a cell suffices.
         reach = eps + 1.5 * h
         xc, yc = grid.centres
-        _, _, d_c, _ = _signed_distance(curve, sample, xc.ravel(), yc.ravel(), reach)
-        heaviside = smoothed_heaviside(d_c, eps).reshape(xc.shape)
+        near, _, d_c, _ = _signed_distance(curve, sample, xc.ravel(), yc.ravel(), reach)
+        near = near.reshape(xc.shape)
+        d_c = np.where(near, d_c.reshape(xc.shape), np.inf * _far_sides(sample, near, xc, yc))
+        heaviside = smoothed_heaviside(d_c, eps)
         grad_u = (heaviside - np.roll(heaviside, 1, axis=1)) / h
         grad_v = (heaviside[1:] - heaviside[:-1]) / h
         mats = {}
@@ -123,7 +135,7 @@ class SurfaceForce:
             ("v", (grid.v_points[0][1:-1], grid.v_points[1][1:-1]), grad_v, 1),
         ):
             near, alpha, d, tangent = _signed_distance(curve, sample, qx.ravel(), qy.ravel(),
-                                                       reach, far_sides=False)
+                                                       reach)
             index = np.flatnonzero(near)
             basis = cardinal(alpha[:, None] - nodes[None, :], n)
             w_normal = grad.ravel()[index][:, None] * basis
