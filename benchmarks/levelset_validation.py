@@ -138,7 +138,9 @@ def reynolds() -> None:
                                       levelset={"cells": 128, "reynolds": re},
                                       output={"save_every": 5}))
         phi, d = steady(ds)
-        print(f"  Re {re:g}: angle {phi:.5f}, D {d:.5f}")
+        late = np.interp(5.0, ds["time"].values, ds["inclination_angle"].values)
+        print(f"  Re {re:g}: angle {phi:.5f} (changed by {phi - late:+.1e} since t = 5), "
+              f"D {d:.5f}")
 
 
 def relaxation() -> None:
@@ -178,8 +180,7 @@ def tumbling() -> None:
     # 4.5 flips near t = 70), so the BIM, which is cheap, runs to t = 120.
     for engine, lams, extra, suffix, t_end in (
             ("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}, "_t120", 120.0),
-            ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128",
-             40.0),
+            ("levelset", (5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128", 40.0),
             # the walls twice as far, at the spacing of 128^2 in the 8 x 8 box
             ("levelset", (5.0,), {"levelset": {"cells": 256, "box": [16.0, 16.0]}},
              "_n256_box16", 40.0)):
@@ -317,17 +318,21 @@ def scheme() -> None:
               f"{phi.max():.3f}) for t > 4, membrane rotation rate {rotation_rate(ds):.4f}, "
               f"status {ds.attrs['status']}, {wall:.0f} s")
     steps = (0.04, 0.02, 0.01, 0.005)
-    for order in (1, 2):
-        angles = [float(simulate(f"fig3a_k0.8_n64_t2_o{order}_dt{dt:g}", parse_config({
+    finer = (0.02, 0.01, 0.005, 0.0025)
+    # The order in time, also at finite Re (the flow's inertia is BDF2 in SBDF2 too)
+    for re, order, dts in ((1e-3, 1, steps), (1e-3, 2, steps), (0.1, 1, finer),
+                           (0.1, 2, steps), (1.0, 1, finer), (1.0, 2, (*steps, 0.0025))):
+        suffix = "" if re == 1e-3 else f"_re{re:g}"
+        angles = [float(simulate(f"fig3a_k0.8_n64_t2{suffix}_o{order}_dt{dt:g}", parse_config({
             "engine": "levelset", "paper": paper, "output": {"save_every": 50},
             "numerics": {"dt": dt, "t_end": 2.0},
-            "levelset": {"cells": 64, "order": order}}))[0]["inclination_angle"][-1])
-            for dt in steps]
+            "levelset": {"cells": 64, "order": order, "reynolds": re}}))[0][
+                "inclination_angle"][-1]) for dt in dts]
         changes = np.diff(angles)
-        print(f"  Fig. 3a, SBDF{order}: angle at t = 2 for dt 0.04 ... 0.005: "
-              + ", ".join(f"{a:.6f}" for a in angles) + "; changes "
+        print(f"  Fig. 3a, Re {re:g}, SBDF{order}: angle at t = 2 for dt {dts[0]:g} ... "
+              f"{dts[-1]:g}: " + ", ".join(f"{a:.6f}" for a in angles) + "; changes "
               + ", ".join(f"{c:+.2e}" for c in changes) + "; orders "
-              + ", ".join(f"{o:.2f}" for o in np.log2(changes[:-1] / changes[1:])))
+              + ", ".join(f"{o:.2f}" for o in np.log2(np.abs(changes[:-1] / changes[1:]))))
     for order in (1, 2):
         angles = [steady(simulate(f"ca0.1_ra0.9_n64_o{order}_dt{dt:g}", config(
             "levelset", {"reduced_area": 0.9, "capillary": 0.1}, {"t_end": 6.0, "dt": dt},

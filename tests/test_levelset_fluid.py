@@ -1,6 +1,8 @@
-"""The MAC-grid flow solver of the (future) level-set engine, verified on its own."""
+"""The MAC-grid flow solver of the level-set engine, verified on its own."""
 
 from __future__ import annotations
+
+import itertools
 
 import numpy as np
 import pytest
@@ -8,6 +10,7 @@ import sympy as s
 
 from mcvesicle.engines.levelset.fluid import (
     FlowSolver,
+    FlowState,
     Grid,
     PressureSolver,
     ViscousSolver,
@@ -85,6 +88,19 @@ def test_couette_flow_from_rest_is_reached_exactly_and_divergence_free():
     assert np.max(np.abs(divergence(grid, state.u, state.v))) < 1e-9
 
 
+def test_a_run_starts_in_the_undisturbed_shear_which_stays_as_it_is():
+    """The level-set engine's initial flow: the simple shear of the walls, a steady state of
+    the discrete scheme at any Reynolds number (BDF1 and BDF2 steps leave it to 1e-9)."""
+    grid = Grid(16, 16, 4.0)
+    flow = FlowSolver(grid, reynolds=1.0)
+    start = flow.undisturbed()
+    assert np.array_equal(start.u, grid.u_points[1]) and not start.v.any()
+    once = flow.step(start, np.ones((16, 16)), 0.05)
+    twice = flow.step(once, np.ones((16, 16)), 0.05, previous=start)
+    for state in (once, twice):
+        assert np.max(np.abs(state.u - start.u)) < 1e-9 and np.max(np.abs(state.v)) < 1e-9
+
+
 def test_two_viscosity_couette_is_exact():
     """Layers of viscosity 4 (y < 0) and 1 (y > 0) between walls moving at -+H/2.
 
@@ -136,3 +152,42 @@ def test_a_level_set_carried_by_the_computed_couette_flow():
     error = np.max(np.abs(jet.phi - exact)[band])
     print("couette transport error", error)
     assert error < 5e-5  # measured 1.2e-5
+
+
+def test_bdf2_inertia_converges_at_second_order_in_time():
+    """A manufactured unsteady flow at Re = 1 (a periodic cell on the Couette flow, with a
+    pressure; its body force derived symbolically) on a fixed 32^2 grid, to t = 1. The
+    changes of the velocity (RMS) as dt halves from 0.1 to 0.0125 fall at order 1.1, 1.06
+    for BDF1 and 1.83, 1.91 for BDF2 (with the rotational pressure update), so the
+    projection keeps the second order of the BDF2 inertia."""
+    x, y, t = s.symbols("x y t")
+    width = height = 4.0
+    g = s.cos(2 * t)
+    psi = 0.5 * g * s.sin(2 * s.pi * x / width) * (1 - (2 * y / height) ** 2) ** 2
+    u, v = y + s.diff(psi, y), -s.diff(psi, x)  # zero on the walls, apart from their shear
+    p = 0.7 * g * s.cos(2 * s.pi * x / width) * s.sin(s.pi * y / height)
+    fu, fv = (s.diff(c, t) + u * s.diff(c, x) + v * s.diff(c, y) + s.diff(p, var)
+              - s.diff(c, x, 2) - s.diff(c, y, 2) for c, var in ((u, x), (v, y)))
+    exact_u, exact_v, exact_p, force_u, force_v = (
+        s.lambdify((x, y, t), e + 0 * x, "numpy") for e in (u, v, p, fu, fv))
+    grid = Grid(32, 32, width)
+    (xu, yu), (xv, yv), (xc, yc) = grid.u_points, grid.v_points, grid.centres
+
+    def exact(time: float) -> FlowState:
+        return FlowState(exact_u(xu, yu, time), exact_v(xv, yv, time), exact_p(xc, yc, time))
+
+    def solve(dt: float, order: int) -> FlowState:
+        flow = FlowSolver(grid, reynolds=1.0)
+        state, previous = exact(0.0), exact(-dt) if order == 2 else None
+        for k in range(1, round(1.0 / dt) + 1):
+            force = force_u(xu, yu, k * dt), force_v(xv, yv, k * dt)
+            new = flow.step(state, np.ones((32, 32)), dt, force, previous=previous)
+            state, previous = new, state if order == 2 else None
+        return state
+
+    for order, low, high in ((1, 0.9, 1.25), (2, 1.75, 2.3)):
+        runs = [solve(dt, order) for dt in (0.1, 0.05, 0.025, 0.0125)]
+        changes = np.array([np.sqrt(np.mean((a.u - b.u) ** 2) + np.mean((a.v - b.v) ** 2))
+                            for a, b in itertools.pairwise(runs)])
+        orders = np.log2(changes[:-1] / changes[1:])
+        assert np.all((orders > low) & (orders < high)), (order, changes, orders)

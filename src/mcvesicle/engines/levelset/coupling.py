@@ -31,7 +31,8 @@ transport (a Lagrange multiplier's constraint, not a penalty).
 
 That is SBDF1. The SBDF2 step of :mod:`.run` solves the same system on an extrapolated
 geometry X* with X^(n+1) = X* + (2 dt/3) R (u^(n+1) - w^n), w^n the last step's transport
-velocity (the ``gamma`` and ``drift`` arguments of :func:`coupled_step`).
+velocity (the ``gamma`` and ``drift`` arguments of :func:`coupled_step`), and the flow's
+inertia by BDF2 from u^n and u^(n-1) (the ``previous`` argument; :mod:`.fluid`).
 
 The flow is affine in the membrane force F, u^(n+1) = u_0 + G F (G is one viscous solve
 and one projection at rest). The 3N unknowns (X^(n+1), sigma) are found by GMRES, each
@@ -53,7 +54,7 @@ from scipy.sparse.linalg import LinearOperator, gmres
 from ...geometry import Curve
 from ...membrane import membrane_operators
 from ..bim.potentials import double_layer_matrix, single_layer_matrix
-from .fluid import FlowSolver, FlowState
+from .fluid import FlowSolver, FlowState, step_of
 from .surface_force import SurfaceForce
 
 Array = NDArray[np.float64]
@@ -92,18 +93,21 @@ def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Arr
                  bending: Array, curvature: Array, capillary: float, viscosity_ratio: float,
                  length0: float, dt: float, guess_multiplier: Array | None = None,
                  tol: float = 1e-9, maxiter: int = 80, gamma: float | None = None,
-                 drift: tuple[Array, Array] | None = None) -> CoupledResult:
+                 drift: tuple[Array, Array] | None = None, previous: FlowState | None = None
+                 ) -> CoupledResult:
     """Advance the flow by dt and the membrane points by X^(n+1) = X* + gamma R (u^(n+1) - w)
-    (module docstring): SBDF1 with gamma = dt and no drift w (the defaults), SBDF2 with
-    gamma = 2 dt / 3 and w the last step's transport velocity (u faces, v faces with the
-    wall rows), both read with the surface force's adjoint R."""
+    (module docstring): SBDF1 with gamma = dt, no drift w and no ``previous`` flow (the
+    defaults); SBDF2 with gamma = 2 dt / 3, w the last step's transport velocity (u faces,
+    v faces with the wall rows), both read with the surface force's adjoint R, and the flow
+    u^(n-1) of the step before for the BDF2 inertia."""
     gamma = dt if gamma is None else gamma
     n = x.size
     curve = Curve.from_points(x[None], y[None])
     ops = membrane_operators(curve, bending[None], curvature[None], capillary)
     force = SurfaceForce.on(flow.grid, x, y)
-    viscous = flow.viscous_solver(mu, dt)
-    explicit_u, explicit_v = flow.explicit_terms(state, dt)
+    step = step_of(dt, previous)  # the implicit part's step: dt, or 2 dt/3 for BDF2
+    viscous = flow.viscous_solver(mu, step)
+    explicit_u, explicit_v = flow.explicit_terms(state, dt, previous)
     xs = np.concatenate([x, y])
     # Bending is implicit in the displacement less its mean slide along the membrane.
     k_full = ops.bending[0]
@@ -115,10 +119,10 @@ def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Arr
         """u, v, the increment of p_rest and the force's pressure q for a membrane force."""
         fu, fv, q = flow.balance(*force.spread(f[:n], f[n:]))
         if data:
-            u, v, dp = flow.project(viscous, explicit_u + fu, explicit_v + fv, dt, mu, True,
+            u, v, dp = flow.project(viscous, explicit_u + fu, explicit_v + fv, step, mu, True,
                                     (state.u, state.v[1:-1]))
         else:
-            u, v, dp = flow.project(viscous, fu, fv, dt, mu, False)
+            u, v, dp = flow.project(viscous, fu, fv, step, mu, False)
         return u, v, dp, q
 
     def read(u: Array, v: Array) -> Array:

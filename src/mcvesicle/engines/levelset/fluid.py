@@ -10,10 +10,19 @@ at cell centres in units of mu_out. Square cells of side h; u lives on the x-fac
 (x_i = i h, y_j = -L_y/2 + (j + 1/2) h), v on the y-faces (x_i + h/2, -L_y/2 + j h, with
 v = 0 on the walls j = 0, N_y), p at the centres.
 
-Scheme (incremental pressure correction, first order in time), for a body force f:
+Scheme (incremental pressure correction), for a body force f: BDF1,
 
     Re (u* - u^n)/dt + Re (u^n . grad) u^n = -grad p^n + div(mu (grad u* + grad u*^T)) + f
-    lap(dp) = (Re/dt) div u*,   u^(n+1) = u* - (dt/Re) grad dp,   p^(n+1) = p^n + dp.
+    lap(dp) = (Re/dt) div u*,   u^(n+1) = u* - (dt/Re) grad dp,   p^(n+1) = p^n + dp,
+
+or, given the velocity u^(n-1) of the step before, BDF2 with the inertia extrapolated,
+
+    Re (3 u* - 4 u^n + u^(n-1))/(2 dt) + Re (2 (u^n . grad) u^n - (u^(n-1) . grad) u^(n-1))
+        = -grad p^n + div(mu (grad u* + grad u*^T)) + f,
+
+which is the BDF1 step of size 2 dt/3 from (4 u^n - u^(n-1))/3 and is projected as that
+step is (with the rotational update below, second order in the velocity; Guermond, Minev &
+Shen 2006).
 
 The viscous step couples u and v through the full stress; its symmetric positive definite
 matrix is solved by conjugate gradients preconditioned with smoothed-aggregation algebraic
@@ -305,6 +314,14 @@ class FlowSolver:
         return FlowState(np.zeros((g.ny, g.nx)), np.zeros((g.ny + 1, g.nx)),
                          np.zeros((g.ny, g.nx)))
 
+    def undisturbed(self) -> FlowState:
+        """The flow the walls drive in an empty box, the simple shear u = wall_speed y: a
+        vesicle starts in it, as in the boundary-integral engine. (From rest, the shear
+        would take a time of order Re (height / 2 pi)^2 to develop: 1.6 at Re = 1 in the
+        8 x 8 box.)"""
+        state = self.rest()
+        return FlowState(self.wall_speed * self.grid.u_points[1], state.v, state.p)
+
     def viscous_solver(self, mu: Array, dt: float) -> ViscousSolver:
         return ViscousSolver(self.grid, mu, self.reynolds / dt)
 
@@ -324,8 +341,12 @@ class FlowSolver:
         q = self._pressure.solve(divergence(self.grid, fu, v_full))
         return fu - (q - np.roll(q, 1, axis=1)) / h, fv - (q[1:] - q[:-1]) / h, q
 
-    def explicit_terms(self, state: FlowState, dt: float) -> tuple[Array, Array]:
-        """(Re/dt) u^n - Re (u^n . grad) u^n - grad p_rest^n at the u and interior v faces.
+    def explicit_terms(self, state: FlowState, dt: float, previous: FlowState | None = None
+                       ) -> tuple[Array, Array]:
+        """(Re/dt) u^n - Re (u^n . grad) u^n - grad p_rest^n at the u and interior v faces;
+        with the velocity ``previous`` = u^(n-1), the BDF2 terms
+        (Re/dt) (2 u^n - u^(n-1)/2) - Re (2 (u^n . grad) u^n - (u^(n-1) . grad) u^(n-1))
+        - grad p_rest^n, to be solved and projected with the step 2 dt/3 (:func:`step_of`).
 
         p_rest is the pressure less its part that balanced the last force's gradient
         (:meth:`balance`); without a balanced force it is the whole pressure.
@@ -335,8 +356,12 @@ class FlowSolver:
         grad_px = (p - np.roll(p, 1, axis=1)) / h
         grad_py = (p[1:] - p[:-1]) / h
         adv_u, adv_v = self._advection(state)
-        return ((re / dt) * state.u - re * adv_u - grad_px,
-                (re / dt) * state.v[1:-1] - re * adv_v - grad_py)
+        u, v = state.u, state.v[1:-1]
+        if previous is not None:
+            old_u, old_v = self._advection(previous)
+            adv_u, adv_v = 2.0 * adv_u - old_u, 2.0 * adv_v - old_v
+            u, v = 2.0 * u - 0.5 * previous.u, 2.0 * v - 0.5 * previous.v[1:-1]
+        return (re / dt) * u - re * adv_u - grad_px, (re / dt) * v - re * adv_v - grad_py
 
     def project(self, viscous: ViscousSolver, rhs_u: Array, rhs_v: Array, dt: float,
                 mu: Array, walls: bool = True, guess: tuple[Array, Array] | None = None
@@ -361,15 +386,17 @@ class FlowSolver:
         return u_new, v_new, dp
 
     def step(self, state: FlowState, mu: Array, dt: float,
-             force: tuple[Array, Array] | None = None) -> FlowState:
-        """u^(n+1) for a body force given at the u faces and the (interior) v faces."""
-        viscous = self.viscous_solver(mu, dt)
-        rhs_u, rhs_v = self.explicit_terms(state, dt)
+             force: tuple[Array, Array] | None = None, previous: FlowState | None = None
+             ) -> FlowState:
+        """u^(n+1) for a body force given at the u faces and the (interior) v faces: BDF1,
+        or BDF2 given the velocity ``previous`` = u^(n-1) (module docstring)."""
+        viscous = self.viscous_solver(mu, step_of(dt, previous))
+        rhs_u, rhs_v = self.explicit_terms(state, dt, previous)
         if force is not None:
             fu, fv = force
             rhs_u = rhs_u + fu
             rhs_v = rhs_v + (fv[1:-1] if fv.shape[0] == self.grid.ny + 1 else fv)
-        u, v, dp = self.project(viscous, rhs_u, rhs_v, dt, mu, True,
+        u, v, dp = self.project(viscous, rhs_u, rhs_v, step_of(dt, previous), mu, True,
                                 (state.u, state.v[1:-1]))
         return FlowState(u, v, state.p + dp)
 
@@ -392,6 +419,12 @@ class FlowSolver:
         dvdy = (v[2:] - v[:-2]) / (2 * h)
         adv_v = u_at_v * dvdx + vi * dvdy
         return adv_u, adv_v
+
+
+def step_of(dt: float, previous: FlowState | None) -> float:
+    """The step the implicit part is solved with: dt for BDF1, 2 dt/3 for BDF2 (with the
+    velocity ``previous`` of the step before)."""
+    return dt if previous is None else 2.0 * dt / 3.0
 
 
 def velocity_at(grid: Grid, state: FlowState, x: Array, y: Array, wall_speed: float = 1.0

@@ -26,7 +26,8 @@ default; docs/levelset.md, "Time scheme") and first order (SBDF1, steps 1-5 as w
 the last step's transport velocity w^n: step 4 is taken on the geometry X* = X^n + dt R w^n
 (R the surface force's reading; the points keep their labels) with
 X^(n+1) = X* + (2 dt/3) R (u^(n+1) - w^n), and step 5 carries the jets with
-w^(n+1) = w^n/3 + 2 u^(n+1)/3; the first step is SBDF1. A monitor checks the area before
+w^(n+1) = w^n/3 + 2 u^(n+1)/3, and the flow's inertia is BDF2 in u^(n+1), u^n, u^(n-1)
+(:mod:`.fluid`); the first step is SBDF1. A monitor checks the area before
 correction and the length against their initial values, the finiteness of the state and
 the convergence of the coupled solve; a failure stops the run with ``failed: <reason>`` and
 keeps what was computed. The whole state is checkpointed atomically every
@@ -87,6 +88,7 @@ class _State:
     multiplier: Array
     tension: Array  # of the last step (NaN before the first)
     drift: FlowState | None = None  # SBDF2: the last step's transport velocity w^n
+    previous: FlowState | None = None  # SBDF2: the flow u^(n-1) before the last step
     shift: int = 0  # cells the grid fields were rolled by in x to keep the vesicle centred
     step: int = 0
     status: str = "complete"
@@ -106,8 +108,9 @@ class _State:
             values = getattr(f, name)
             arrays[f"frames_{name}"] = np.stack(values) if values else np.zeros((0,))
         p_force = np.zeros_like(self.flow.p) if self.flow.p_force is None else self.flow.p_force
-        if self.drift is not None:
-            arrays.update(drift_u=self.drift.u, drift_v=self.drift.v)
+        if self.drift is not None and self.previous is not None:
+            arrays.update(drift_u=self.drift.u, drift_v=self.drift.v,
+                          previous_u=self.previous.u, previous_v=self.previous.v)
         save_arrays_atomically(path, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p,
                                p_force=p_force, multiplier=self.multiplier,
                                tension=self.tension, shift=self.shift, step=self.step,
@@ -129,10 +132,11 @@ class _State:
             frames.correction = [float(c) for c in frames.correction]
             frames.field_time = [float(t) for t in frames.field_time]
             flow = FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy(), d["p_force"].copy())
-            drift = (FlowState(d["drift_u"].copy(), d["drift_v"].copy(), flow.p)
-                     if "drift_u" in d else None)
+            drift, previous = (
+                (FlowState(d[f"{name}_u"].copy(), d[f"{name}_v"].copy(), flow.p)
+                 for name in ("drift", "previous")) if "drift_u" in d else (None, None))
             return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(), drift,
-                       int(d["shift"]) if "shift" in d else 0, int(d["step"]),
+                       previous, int(d["shift"]) if "shift" in d else 0, int(d["step"]),
                        str(d["status"]), float(d["correction"]), frames)
 
     def recentre(self, nodes: NodeGrid) -> None:
@@ -158,8 +162,9 @@ class _State:
         f = self.flow
         self.flow = FlowState(roll(f.u), roll(f.v), roll(f.p),
                               None if f.p_force is None else roll(f.p_force))
-        if self.drift is not None:
-            self.drift = FlowState(roll(self.drift.u), roll(self.drift.v), roll(self.drift.p))
+        if self.drift is not None and self.previous is not None:
+            self.drift, self.previous = (FlowState(roll(f.u), roll(f.v), roll(f.p))
+                                         for f in (self.drift, self.previous))
         self.shift += k
 
 
@@ -222,7 +227,7 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
     if resume and checkpoint is not None and checkpoint.is_file():
         state = _State.load(checkpoint, grid, n)
     else:
-        state = _State(jets0, flow.rest(), np.zeros(n), np.full(n, np.nan))
+        state = _State(jets0, flow.undisturbed(), np.zeros(n), np.full(n, np.nan))
     frames = state.frames
 
     def membrane() -> tuple[Array, Array, Array, float]:
@@ -283,7 +288,7 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
         if state.step == n_steps:
             break
         if state.drift is None:  # SBDF1 (and the first step of SBDF2)
-            gamma, drift, phi_at = dt, None, (xc, yc)
+            gamma, drift, phi_at, previous = dt, None, (xc, yc), None
         else:
             # SBDF2: the geometry extrapolated by the last transport velocity w^n; the points
             # keep their labels, which the flow carries with them. They are not redistributed
@@ -294,7 +299,7 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
             wx, wy = SurfaceForce.on(grid, x, y).read(state.drift.u, state.drift.v[1:-1])
             x, y = x + dt * wx, y + dt * wy
             curve = Curve.from_points(x, y)
-            gamma, drift = 2.0 * dt / 3.0, (state.drift.u, state.drift.v)
+            gamma, drift, previous = 2.0 * dt / 3.0, (state.drift.u, state.drift.v), state.previous
             # The viscosity of the level set carried on by w^n: its value at the feet.
             w = partial(velocity_at, grid, state.drift, wall_speed=flow.wall_speed)
             phi_at = trace_back(w, xc, yc, dt)[:2] if lam != 1.0 else (xc, yc)
@@ -303,11 +308,13 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
                                                             *phi_at)[0], eps)
         result = coupled_step(flow, state.flow, mu, x, y, b[0], h[0], phys.capillary, lam,
                               setup.length0, dt, state.multiplier, ls.linear_tol,
-                              gamma=gamma, drift=drift)
+                              gamma=gamma, drift=drift, previous=previous)
         if not result.converged:
             state.status = (f"failed: the coupled solve did not reach levelset.linear_tol at "
                             f"t = {t:.6g}")
             break
+        if ls.order == 2:
+            state.previous = state.flow  # u^n, the inertia's u^(n-1) in the next step
         state.flow, state.multiplier, state.tension = (result.flow, result.multiplier,
                                                        result.tension)
         transport = result.flow
