@@ -1,14 +1,16 @@
 """The level-set engine against the boundary-integral engine: the numbers of docs/levelset.md.
 
 Run: ``python benchmarks/levelset_validation.py [OUT_DIR] [--only NAME ...]`` (about eight
-hours on one core, most of it the 256^2 runs and the runs to t = 40). Every run is
-written to OUT_DIR (default ``levelset_validation``) as a trajectory and skipped when it is
-there already, so an interrupted run of this script continues where it stopped. The tests in
+hours on one core, most of it the 256^2 runs and the long runs of the tumbling study).
+Every run is written to OUT_DIR (default ``levelset_validation``) as a trajectory and
+skipped when it is there already with the same configuration, and checkpoints as it goes,
+so an interrupted run of this script continues where it stopped. The tests in
 tests/test_levelset_engine.py assert bounds on the same quantities at 64^2.
 """
 
 from __future__ import annotations
 
+import hashlib
 import sys
 import time
 from pathlib import Path
@@ -40,13 +42,18 @@ def config(engine: str, physics: dict, numerics: dict, **tables: dict):
 
 def simulate(name: str, cfg) -> tuple[xr.Dataset, float]:
     """The run's trajectory (from OUT if it is there with the same configuration, so a run
-    of an older default is redone) and its wall time in seconds."""
+    of an older default is redone) and its wall time in seconds (of its last part, if it
+    was resumed). A run checkpoints as it goes, under a name that depends on its
+    configuration: a killed run continues, a changed one starts anew."""
     path = OUT / f"{name}.nc"
     if not path.is_file() or read_trajectory(path).attrs["config"] != cfg.to_toml():
+        key = hashlib.sha1(cfg.to_toml().encode()).hexdigest()[:12]
+        checkpoint = OUT / f"{name}.{key}.ckpt"
         start = time.perf_counter()
-        ds = run(cfg)
+        ds = run(cfg, checkpoint=checkpoint, resume=True)
         ds.attrs["wall_time"] = time.perf_counter() - start
         write_trajectory(ds, path)
+        checkpoint.unlink(missing_ok=True)
     ds = read_trajectory(path)
     return ds, float(ds.attrs["wall_time"])
 
@@ -85,8 +92,6 @@ def tank_treading() -> None:
         print(f"R_A {ra}: BIM angle {phi_ref:.5f}, D {d_ref:.5f}")
         box8 = []
         for cells, box in ((64, 8.0), (128, 8.0), (256, 8.0), (128, 16.0), (256, 16.0)):
-            if ra == 0.8 and (cells, box) == (256, 16.0):
-                continue
             ds, wall = simulate(
                 f"tt_ra{ra}_n{cells}_box{box:g}",
                 config("levelset", {"reduced_area": ra}, {"t_end": 6.0, "dt": 0.02},
@@ -180,10 +185,11 @@ def tumbling() -> None:
     # 4.5 flips near t = 70), so the BIM, which is cheap, runs to t = 120.
     for engine, lams, extra, suffix, t_end in (
             ("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}, "_t120", 120.0),
-            ("levelset", (5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128", 40.0),
-            # the walls twice as far, at the spacing of 128^2 in the 8 x 8 box
+            ("levelset", (5.0, 6.0), {"levelset": {"cells": 128}}, "_n128", 40.0),
+            # the walls twice as far, at the spacing of 128^2 in the 8 x 8 box, and past
+            # the BIM's flip at lambda 4.5 (t = 71)
             ("levelset", (5.0,), {"levelset": {"cells": 256, "box": [16.0, 16.0]}},
-             "_n256_box16", 40.0)):
+             "_n256_box16_t80", 80.0)):
         for lam in lams:
             name = f"lam_{engine}_{lam:g}{suffix}"
             ds, _ = simulate(name, config(
@@ -202,12 +208,12 @@ def tumbling() -> None:
                   f"{phi[-1]:.4f}, status {ds.attrs['status']}")
             histories[name] = ds
     # Without the walls of the 8 x 8 box, lambda 5 of the level set against 4.5 of the BIM.
-    times = (10.0, 20.0, 30.0, 35.0, 40.0)
-    for name in ("lam_levelset_5_n256_box16", "lam_bim_4.5_t120"):
+    times = (10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0)
+    for name in ("lam_levelset_5_n256_box16_t80", "lam_bim_4.5_t120"):
         ds = histories[name]
         angles = np.interp(times, ds["time"].values, ds["inclination_angle"].values)
-        print(f"  {name}: angle at t = 10, 20, 30, 35, 40: " + ", ".join(f"{a:.3f}"
-                                                                       for a in angles))
+        print(f"  {name}: angle at t = " + ", ".join(f"{t:g}" for t in times) + ": "
+              + ", ".join(f"{a:.3f}" for a in angles))
 
 
 def rotation_rate(ds: xr.Dataset) -> float:
@@ -231,25 +237,30 @@ def figures() -> None:
         phi = ref["inclination_angle"].values[late]
         print(f"{name}: BIM {s.regime}, period {s.period:.2f}, angle {phi.min():.3f} to "
               f"{phi.max():.3f} for t > 4, membrane rotation rate {rotation_rate(ref):.4f}")
-        # In the swinging case the walls and the time step are tested too: boxes 16 and 32
-        # at the spacing h 0.125 of 64^2 in the 8 x 8 box, and dt 0.01, 0.005.
-        grids = [(64, 8.0, 0.02), (128, 8.0, 0.02)]
-        if name == "fig3a_k0.8":
-            grids += [(128, 16.0, 0.02), (256, 32.0, 0.02), (64, 8.0, 0.01), (64, 8.0, 0.005),
-                      (128, 8.0, 0.005)]
-        for cells, box, dt in grids:
+        # In the swinging case the walls are tested too: boxes 16 and 32 at the spacing
+        # h 0.125 of 64^2 in the 8 x 8 box (the time step: the scheme study); in the
+        # tumbling cases the phase with SBDF1, and in Fig. 6 its dependence on the time
+        # step and the walls.
+        grids = [(64, 8.0, 0.02, 2), (128, 8.0, 0.02, 2)]
+        grids += ([(128, 16.0, 0.02, 2), (256, 32.0, 0.02, 2)] if name == "fig3a_k0.8"
+                  else [(64, 8.0, 0.02, 1)])
+        if name == "fig6_m4":
+            grids += [(64, 8.0, 0.01, 2), (64, 8.0, 0.01, 1), (128, 16.0, 0.02, 2)]
+        for cells, box, dt, order in grids:
             ds, wall = simulate(f"{name}_n{cells}" + ("" if box == 8.0 else f"_box{box:g}")
-                                + ("" if dt == 0.02 else f"_dt{dt:g}"), parse_config({
+                                + ("" if dt == 0.02 else f"_dt{dt:g}")
+                                + ("" if order == 2 else "_o1"), parse_config({
                 "engine": "levelset", "paper": paper, "output": {"save_every": 1},
                 "numerics": {"dt": dt, "t_end": t_end},
-                "levelset": {"cells": cells, "box": [box, box]}, **extra}))
+                "levelset": {"cells": cells, "box": [box, box], "order": order}, **extra}))
             t = ds["time"].values
             late = t > 4.0  # the swings after the start-up
             ref_phi = np.interp(t, ref["time"].values, ref["inclination_angle"].values)
             rms = float(np.sqrt(np.mean((ds["inclination_angle"].values - ref_phi) ** 2)))
             s = classify(t, ds["inclination_angle"].values, discard=0.1)
             phi = ds["inclination_angle"].values[late]
-            print(f"  {cells}^2, box {box:g}, dt {dt:g}: {s.regime}, period {s.period:.2f}, "
+            print(f"  {cells}^2, box {box:g}, dt {dt:g}, SBDF{order}: {s.regime}, period "
+                  f"{s.period:.2f}, "
                   f"angle {phi.min():.3f} to "
                   f"{phi.max():.3f} for t > 4, RMS difference from the BIM {rms:.3f} rad, "
                   f"membrane rotation rate {rotation_rate(ds):.4f}, status "
@@ -309,7 +320,9 @@ def scheme() -> None:
     print("## The SBDF2 membrane step (levelset.order = 2) against SBDF1, 64^2, box 8")
     paper = {"Q": 3.0, "C": 1.0, "lambda": 1.0, "eps": 0.01, "kappa_bar_over_C": 0.8, "M": 2}
     for order, dt in ((1, 0.02), (2, 0.02), (2, 0.01), (2, 0.005)):
-        ds, wall = simulate(f"fig3a_k0.8_n64_o{order}_dt{dt:g}", parse_config({
+        # SBDF2 at dt 0.02 is the figures study's run
+        ds, wall = simulate("fig3a_k0.8_n64" + ("" if dt == 0.02 else f"_dt{dt:g}")
+                            + ("_o1" if order == 1 else ""), parse_config({
             "engine": "levelset", "paper": paper, "output": {"save_every": 1},
             "numerics": {"dt": dt, "t_end": 4 * np.pi},
             "levelset": {"cells": 64, "order": order}}))

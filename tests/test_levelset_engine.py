@@ -115,8 +115,8 @@ def test_circle_at_rest_has_spurious_velocities_falling_with_the_grid():
 def test_stiff_membrane_tank_treads_at_the_boundary_integral_rate():
     """Ca = 0.01, R_A = 0.99, dt = 0.02: the membrane's mean angular velocity agrees with the
     boundary-integral engine's (second order, dt 0.01) within 2 %. Measured: SBDF2 (the
-    default) 0.9 % slow at dt 0.02 and 0.01 alike, the grid's error at 64^2; SBDF1 0.9 % fast
-    at dt 0.02, its time error. With the whole displacement in the implicit bending it was
+    default) 0.8 % slow at dt 0.02 and 0.7 % at 0.01, the grid's error at 64^2; SBDF1 0.9 %
+    fast at dt 0.02, its time error. With the whole displacement in the implicit bending it was
     half of it (the sliding points turn the frozen-geometry force: a torque of order dt/Ca;
     coupling.slide_remover)."""
     physics = {"reduced_area": 0.99, "capillary": 0.01}
@@ -196,9 +196,9 @@ def test_viscosity_contrast_lowers_the_angle_as_the_boundary_integral_engine_doe
 
 def test_second_order_membrane_step_converges_at_second_order_in_time():
     """The paper's Fig. 3a case (R_A 0.998, Ca 0.01, kappa_bar/C 0.8) at 64^2: the angle at
-    t = 2. SBDF2 changes by 1.24e-3 and 3.1e-4 as dt halves from 0.04 to 0.01 (order 2.0),
+    t = 2. SBDF2 changes by 1.22e-3 and 2.9e-4 as dt halves from 0.04 to 0.01 (order 2.1),
     SBDF1 by 0.012 from dt 0.02 to 0.01 (order 1.0 with dt 0.04), and the two Richardson
-    limits agree to 4e-4: both schemes converge to the same solution, SBDF2 far sooner."""
+    limits agree to 2e-4: both schemes converge to the same solution, SBDF2 far sooner."""
     paper = {"Q": 3.0, "C": 1.0, "lambda": 1.0, "eps": 0.01, "kappa_bar_over_C": 0.8, "M": 2}
     angle = {}
     for order, steps in ((2, (0.04, 0.02, 0.01)), (1, (0.02, 0.01))):

@@ -106,8 +106,9 @@ Resume = Annotated[
 def simulate(config: Path, out: OutNc, quiet: Quiet = False, resume: Resume = False) -> None:
     """Run CONFIG with the engine it names and write its trajectory.
 
-    A boundary-integral run saves a checkpoint beside the output as it goes; after a kill,
-    the same command with --resume continues from it.
+    A boundary-integral or level-set run saves a checkpoint beside the output as it goes
+    (every numerics.checkpoint_every steps); after a kill, the same command with --resume
+    continues from it.
     """
     _simulate(config, out, quiet, None, resume)
 
