@@ -185,7 +185,7 @@ class LevelSet(BaseModel):
     filter_cells: Float = Field(default=4.0, ge=0.0, le=16.0)  # shortest interface wavelength
     fields_every: Int = Field(default=0, ge=0)  # steps between saved grid fields; 0: none
     linear_tol: Float = Field(default=1e-9, ge=1e-13, le=1e-4)  # GMRES relative residual
-    # SBDF order of the membrane step (docs/levelset.md, "Time scheme")
+    # SBDF order of the step, the membrane's and the flow's (docs/levelset.md, "Time scheme")
     order: Literal[1, 2] = 2
 
     @field_validator("box")

@@ -134,7 +134,7 @@ class _State:
             flow = FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy(), d["p_force"].copy())
             drift, previous = (
                 (FlowState(d[f"{name}_u"].copy(), d[f"{name}_v"].copy(), flow.p)
-                 for name in ("drift", "previous")) if "drift_u" in d else (None, None))
+                 for name in ("drift", "previous")) if "previous_u" in d else (None, None))
             return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(), drift,
                        previous, int(d["shift"]) if "shift" in d else 0, int(d["step"]),
                        str(d["status"]), float(d["correction"]), frames)
@@ -163,8 +163,8 @@ class _State:
         self.flow = FlowState(roll(f.u), roll(f.v), roll(f.p),
                               None if f.p_force is None else roll(f.p_force))
         if self.drift is not None and self.previous is not None:
-            self.drift, self.previous = (FlowState(roll(f.u), roll(f.v), roll(f.p))
-                                         for f in (self.drift, self.previous))
+            self.drift, self.previous = (FlowState(roll(h.u), roll(h.v), roll(h.p))
+                                         for h in (self.drift, self.previous))
         self.shift += k
 
 
