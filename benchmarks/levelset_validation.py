@@ -179,7 +179,8 @@ def contrast() -> None:
 
 
 def tumbling() -> None:
-    print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40 (BIM 120)")
+    print("## Tumbling threshold in lambda, R_A 0.8, Ca 10, t_end 40 (the BIM 120, the 16 x 16 "
+          "box 80)")
     histories = {}
     # Near the threshold the angle falls for a long time before a flip (the BIM at lambda
     # 4.5 flips near t = 70), so the BIM, which is cheap, runs to t = 120.
