@@ -112,6 +112,36 @@ def test_circle_at_rest_has_spurious_velocities_falling_with_the_grid():
     assert peaks[2] < 1e-5
 
 
+def test_relaxed_viscous_solves_give_the_coupled_step_at_its_tolerance_for_less_work():
+    """One coupled step of an ellipse in shear at 64^2, with GMRES asking its later viscous
+    solves for less accuracy (the default) and with every solve to the viscous tolerance:
+    the positions agree to the GMRES tolerance (measured 1.2e-10 apart), for fewer
+    conjugate-gradient iterations (76 against 116; 0.54 of them per step over a 256^2 run,
+    where GMRES takes more iterations)."""
+    cells, n = 64, 26
+    grid = Grid(cells, cells, 8.0)
+    t = 2 * np.pi * np.arange(n) / n
+    x, y = 4.0 + 1.3 * np.cos(t), 0.75 * np.sin(t)
+    length0 = float(Curve.from_points(x, y).length)
+    flow = FlowSolver(grid, 1e-3)
+    made = {}
+    for relax in (True, False):
+        solvers = []
+
+        def counted(mu, dt, solvers=solvers):
+            solvers.append(FlowSolver.viscous_solver(flow, mu, dt))
+            return solvers[-1]
+
+        flow.viscous_solver = counted  # type: ignore[method-assign]
+        result = coupled_step(flow, flow.undisturbed(), np.ones((cells, cells)), x, y,
+                              np.ones(n), np.zeros(n), 0.1, 1.0, length0, 0.02, relax=relax)
+        assert result.converged
+        made[relax] = (result.positions, sum(s.iterations for s in solvers))
+    gap = np.abs(made[True][0] - made[False][0]).max()
+    assert gap < 1e-9 * np.linalg.norm(np.concatenate([x, y])), gap
+    assert made[True][1] < 0.75 * made[False][1], (made[True][1], made[False][1])
+
+
 def test_stiff_membrane_tank_treads_at_the_boundary_integral_rate():
     """Ca = 0.01, R_A = 0.99, dt = 0.02: the membrane's mean angular velocity agrees with the
     boundary-integral engine's (second order, dt 0.01) within 2 %. Measured: SBDF2 (the

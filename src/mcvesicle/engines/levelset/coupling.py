@@ -49,12 +49,12 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 from scipy.linalg import lu_factor, lu_solve
-from scipy.sparse.linalg import LinearOperator, gmres
 
 from ...geometry import Curve
 from ...membrane import membrane_operators
 from ..bim.potentials import double_layer_matrix, single_layer_matrix
 from .fluid import FlowSolver, FlowState, step_of
+from .krylov import relaxed_gmres
 from .surface_force import SurfaceForce
 
 Array = NDArray[np.float64]
@@ -66,7 +66,7 @@ class CoupledResult:
     positions: Array  # X^(n+1), stacked (2N,)
     multiplier: Array  # sigma (N,)
     tension: Array  # the paper's tension sigma + b H^2 / Ca (N,)
-    iterations: int
+    iterations: int  # applications of the step's operator (viscous solves) by GMRES
     converged: bool
 
 
@@ -92,9 +92,9 @@ def slide_remover(curve: Curve) -> Array:
 def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Array,
                  bending: Array, curvature: Array, capillary: float, viscosity_ratio: float,
                  length0: float, dt: float, guess_multiplier: Array | None = None,
-                 tol: float = 1e-9, maxiter: int = 80, gamma: float | None = None,
-                 drift: tuple[Array, Array] | None = None, previous: FlowState | None = None
-                 ) -> CoupledResult:
+                 tol: float = 1e-9, max_products: int = 80, gamma: float | None = None,
+                 drift: tuple[Array, Array] | None = None, previous: FlowState | None = None,
+                 relax: bool = True) -> CoupledResult:
     """Advance the flow by dt and the membrane points by X^(n+1) = X* + gamma R (u^(n+1) - w)
     (module docstring): SBDF1 with gamma = dt, no drift w and no ``previous`` flow (the
     defaults); SBDF2 with gamma = 2 dt / 3, w the last step's transport velocity (u faces,
@@ -115,22 +115,24 @@ def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Arr
     f_0 = ops.bending_rhs[0] + k_full @ xs - k_op @ xs
     t_op, stretch = ops.tension[0], ops.stretch[0]
 
-    def velocity_of(f: Array, data: bool) -> tuple[Array, Array, Array, Array]:
-        """u, v, the increment of p_rest and the force's pressure q for a membrane force."""
+    def velocity_of(f: Array, data: bool, accuracy: float | None = None
+                    ) -> tuple[Array, Array, Array, Array]:
+        """u, v, the increment of p_rest and the force's pressure q for a membrane force
+        (the viscous solve to the relative residual ``accuracy``, by default its own)."""
         fu, fv, q = flow.balance(*force.spread(f[:n], f[n:]))
         if data:
             u, v, dp = flow.project(viscous, explicit_u + fu, explicit_v + fv, step, mu, True,
                                     (state.u, state.v[1:-1]))
         else:
-            u, v, dp = flow.project(viscous, fu, fv, step, mu, False)
+            u, v, dp = flow.project(viscous, fu, fv, step, mu, False, tol=accuracy)
         return u, v, dp, q
 
     def read(u: Array, v: Array) -> Array:
         """R: the membrane velocity (2N,) of a face field (v with its wall rows)."""
         return np.concatenate(force.read(u, v[1:-1]))
 
-    def membrane_velocity(f: Array, data: bool) -> Array:
-        u, v, _, _ = velocity_of(f, data)
+    def membrane_velocity(f: Array, data: bool, accuracy: float | None = None) -> Array:
+        u, v, _, _ = velocity_of(f, data, accuracy)
         return read(u, v)
 
     u0 = membrane_velocity(f_0, True)
@@ -138,10 +140,11 @@ def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Arr
         u0 = u0 - read(*drift)
     rhs = np.concatenate([xs + gamma * u0, np.full(n, length0 / (2 * np.pi))])
 
-    def apply(vec: Array) -> Array:
+    def apply(vec: Array, accuracy: float) -> Array:
         pos, sigma = vec[:2 * n], vec[2 * n:]
         f = k_op @ pos + t_op @ sigma
-        return np.concatenate([pos - gamma * membrane_velocity(f, False), stretch @ pos])
+        return np.concatenate([pos - gamma * membrane_velocity(f, False, accuracy),
+                               stretch @ pos])
 
     # The preconditioner: the same step with the boundary-integral engine's mobility.
     mobility = _mobility(curve, viscosity_ratio)
@@ -155,19 +158,15 @@ def coupled_step(flow: FlowSolver, state: FlowState, mu: Array, x: Array, y: Arr
     matrix[2 * n:, 2 * n:] = 1e-10 * np.max(np.abs(matrix)) * np.eye(n)
     factors = lu_factor(matrix)
     guess = np.concatenate([xs, np.zeros(n) if guess_multiplier is None else guess_multiplier])
-    count = [0]
 
-    def right(w: Array) -> Array:
-        count[0] += 1
-        return apply(lu_solve(factors, w))
+    def right(w: Array, accuracy: float) -> Array:
+        return apply(lu_solve(factors, w), accuracy if relax else viscous.tol)
 
-    op = LinearOperator((3 * n, 3 * n), matvec=right, dtype=np.float64)
-    w, info = gmres(op, rhs, x0=matrix @ guess, rtol=tol, atol=0.0, restart=maxiter,
-                    maxiter=1)
-    sol = lu_solve(factors, w)
+    solved = relaxed_gmres(right, rhs, matrix @ guess, tol, viscous.tol, max_products)
+    sol = lu_solve(factors, solved.solution)
     pos, sigma = sol[:2 * n], sol[2 * n:]
     f = k_op @ pos + f_0 + t_op @ sigma
     u, v, dp, q = velocity_of(f, True)
     p_rest = state.p_rest + dp
     return CoupledResult(FlowState(u, v, p_rest + q, q), pos, sigma,
-                         sigma + ops.tension_shift[0], count[0], info == 0)
+                         sigma + ops.tension_shift[0], solved.products, solved.converged)

@@ -269,8 +269,9 @@ class ViscousSolver:
         return matrix, (2 * ms[0] / h**2, 2 * mn[-1] / h**2)
 
     def solve(self, rhs_u: Array, rhs_v: Array, u_bottom: float, u_top: float,
-              guess: tuple[Array, Array]) -> tuple[Array, Array]:
-        """(u, v interior) from the right-hand sides; wall speeds enter through ghosts."""
+              guess: tuple[Array, Array], tol: float | None = None) -> tuple[Array, Array]:
+        """(u, v interior) from the right-hand sides, to the relative residual ``tol`` (the
+        solver's own by default); wall speeds enter through ghosts."""
         b_u = rhs_u.copy()
         b_u[0] += self._wall_weights[0] * u_bottom
         b_u[-1] += self._wall_weights[1] * u_top
@@ -281,8 +282,8 @@ class ViscousSolver:
         def counter(_: Array) -> None:
             count[0] += 1
 
-        x, info = cg(self.matrix, b, x0=x0, rtol=self.tol, atol=0.0, M=self._preconditioner,
-                     maxiter=500, callback=counter)
+        x, info = cg(self.matrix, b, x0=x0, rtol=self.tol if tol is None else tol, atol=0.0,
+                     M=self._preconditioner, maxiter=500, callback=counter)
         self.iterations += count[0]
         if info != 0:
             raise RuntimeError(f"viscous solve did not converge (cg info {info})")
@@ -364,16 +365,17 @@ class FlowSolver:
         return (re / dt) * u - re * adv_u - grad_px, (re / dt) * v - re * adv_v - grad_py
 
     def project(self, viscous: ViscousSolver, rhs_u: Array, rhs_v: Array, dt: float,
-                mu: Array, walls: bool = True, guess: tuple[Array, Array] | None = None
-                ) -> tuple[Array, Array, Array]:
+                mu: Array, walls: bool = True, guess: tuple[Array, Array] | None = None,
+                tol: float | None = None) -> tuple[Array, Array, Array]:
         """u* from the viscous step with the walls moving (or at rest), then projected:
-        (u^(n+1), v^(n+1) with its wall rows, the pressure increment)."""
+        (u^(n+1), v^(n+1) with its wall rows, the pressure increment). ``tol`` is the
+        viscous solve's relative residual (the solver's own by default)."""
         g, re = self.grid, self.reynolds
         h = g.h
         top = self.wall_speed * g.height / 2 if walls else 0.0
         if guess is None:
             guess = (np.zeros((g.ny, g.nx)), np.zeros((g.ny - 1, g.nx)))
-        u_star, v_in = viscous.solve(rhs_u, rhs_v, -top, top, guess)
+        u_star, v_in = viscous.solve(rhs_u, rhs_v, -top, top, guess, tol)
         v_star = np.zeros((g.ny + 1, g.nx))
         v_star[1:-1] = v_in
         div = divergence(g, u_star, v_star)
