@@ -96,19 +96,37 @@ def trace_back(velocity: Velocity, x: Array, y: Array, dt: float
     RK4 on dX/ds = -u(X), dG/ds = -grad u(X) G (backward in time), frozen velocity field.
     Returns X, Y and G as (..., 2, 2).
     """
-    def rhs(px: Array, py: Array, g: Array) -> tuple[Array, Array, Array]:
-        u, v, ux, uy, vx, vy = velocity(px, py)
-        grad = np.stack([np.stack([ux, uy], -1), np.stack([vx, vy], -1)], -2)
-        return -u, -v, -grad @ g
+    Grad = tuple[Array, Array, Array, Array]  # G as its components (G_xx, G_xy, G_yx, G_yy)
 
-    g0 = np.broadcast_to(np.eye(2), (*x.shape, 2, 2))
-    k1 = rhs(x, y, g0)
-    k2 = rhs(x + dt / 2 * k1[0], y + dt / 2 * k1[1], g0 + dt / 2 * k1[2])
-    k3 = rhs(x + dt / 2 * k2[0], y + dt / 2 * k2[1], g0 + dt / 2 * k2[2])
-    k4 = rhs(x + dt * k3[0], y + dt * k3[1], g0 + dt * k3[2])
-    feet = [p + dt / 6 * (a + 2 * b + 2 * c + d)
-            for p, a, b, c, d in zip((x, y, g0), k1, k2, k3, k4, strict=True)]
-    return feet[0], feet[1], feet[2]
+    def rhs(px: Array, py: Array, g: Grad | None) -> tuple[Array, Array, Grad]:
+        """The right-hand side at (px, py) with Jacobian g (None: the identity), component
+        by component (batched 2 x 2 products cost more than the arithmetic)."""
+        u, v, ux, uy, vx, vy = velocity(px, py)
+        if g is None:
+            return -u, -v, (-ux, -uy, -vx, -vy)
+        gxx, gxy, gyx, gyy = g
+        return -u, -v, (-(ux * gxx + uy * gyx), -(ux * gxy + uy * gyy),
+                        -(vx * gxx + vy * gyx), -(vx * gxy + vy * gyy))
+
+    def stage(k: tuple[Array, Array, Grad], c: float) -> tuple[Array, Array, Grad]:
+        """The point and Jacobian I + c k: the argument of the next stage."""
+        kx, ky, (kxx, kxy, kyx, kyy) = k
+        return x + c * kx, y + c * ky, (1.0 + c * kxx, c * kxy, c * kyx, 1.0 + c * kyy)
+
+    k1 = rhs(x, y, None)
+    k2 = rhs(*stage(k1, dt / 2))
+    k3 = rhs(*stage(k2, dt / 2))
+    k4 = rhs(*stage(k3, dt))
+
+    def combine(a: Array, b: Array, c: Array, d: Array) -> Array:
+        return dt / 6 * (a + 2 * b + 2 * c + d)
+
+    feet_x = x + combine(k1[0], k2[0], k3[0], k4[0])
+    feet_y = y + combine(k1[1], k2[1], k3[1], k4[1])
+    gxx, gxy, gyx, gyy = (combine(*parts) for parts in zip(k1[2], k2[2], k3[2], k4[2],
+                                                              strict=True))
+    g = np.stack([np.stack([1.0 + gxx, gxy], -1), np.stack([gyx, 1.0 + gyy], -1)], -2)
+    return feet_x, feet_y, g
 
 
 def advect(grid: NodeGrid, jet: Jet, velocity: Velocity, dt: float) -> Jet:
