@@ -186,7 +186,7 @@ def tumbling() -> None:
     # 4.5 flips near t = 70), so the BIM, which is cheap, runs to t = 120.
     for engine, lams, extra, suffix, t_end in (
             ("bim", (4.0, 4.25, 4.5, 4.75, 5.0), {}, "_t120", 120.0),
-            ("levelset", (5.0, 6.0), {"levelset": {"cells": 128}}, "_n128", 40.0),
+            ("levelset", (4.0, 4.5, 5.0, 5.5, 6.0), {"levelset": {"cells": 128}}, "_n128", 40.0),
             # the walls twice as far, at the spacing of 128^2 in the 8 x 8 box, and past
             # the BIM's flip at lambda 4.5 (t = 71)
             ("levelset", (5.0,), {"levelset": {"cells": 256, "box": [16.0, 16.0]}},

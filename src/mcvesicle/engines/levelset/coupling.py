@@ -36,7 +36,8 @@ inertia by BDF2 from u^n and u^(n-1) (the ``previous`` argument; :mod:`.fluid`).
 
 The flow is affine in the membrane force F, u^(n+1) = u_0 + G F (G is one viscous solve
 and one projection at rest). The 3N unknowns (X^(n+1), sigma) are found by GMRES, each
-iteration one application of G. The preconditioner is the same step with the
+iteration one application of G, whose viscous solve is asked for less accuracy as the
+residual falls (:mod:`.krylov`). The preconditioner is the same step with the
 boundary-integral engine's free-space mobility A^-1 S in place of R G CSF, factorised once:
 the two mobilities agree on the modes the grid resolves, which keeps the iteration count
 small.
