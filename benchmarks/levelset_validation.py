@@ -261,9 +261,8 @@ def figures() -> None:
             s = classify(t, ds["inclination_angle"].values, discard=0.1)
             phi = ds["inclination_angle"].values[late]
             print(f"  {cells}^2, box {box:g}, dt {dt:g}, SBDF{order}: {s.regime}, period "
-                  f"{s.period:.2f}, "
-                  f"angle {phi.min():.3f} to "
-                  f"{phi.max():.3f} for t > 4, RMS difference from the BIM {rms:.3f} rad, "
+                  f"{s.period:.2f}, angle {phi.min():.3f} to {phi.max():.3f} for t > 4, "
+                  f"RMS difference from the BIM {rms:.3f} rad, "
                   f"membrane rotation rate {rotation_rate(ds):.4f}, status "
                   f"{ds.attrs['status']}, {wall:.0f} s")
 
