@@ -6,7 +6,8 @@ only the physics (and in the grid the initial kind) and t_end; everything else i
 default (N 64, dt 0.01 as the largest step, ALE points, error-controlled steps).
 
 - grid: R_A x lambda x Ca x initial kind to t = 50; per run its status, the relative area
-  and length errors at t = 50, the final inclination angle, the smallest step, wall time.
+  and length errors at t = 50, the final inclination angle, the smallest step, the final
+  N (and when it doubled), wall time.
 - convergence: the tank-treading runs again with dt/2 (tolerance/4) and with 2N: the
   change of the angle at t = 50.
 - threshold: lambda across the tumbling threshold at R_A 0.66 and 0.9 (Ca 10, t = 160).
@@ -75,6 +76,8 @@ def one(case: tuple[float, float, float, str], numerics: dict[str, float] | None
             "t": float(ds["time"].values[-1]),
             "smallest_step": float(np.min(ds["time_step"].values[1:])),
             "steps": int(ds["steps"].values[-1]), "rejected": int(ds["rejected_steps"].values[-1]),
+            "points": int(ds["points"].values[-1]),
+            "refined_at": ds["time"].values[1:][np.diff(ds["points"].values) > 0].tolist(),
             "times": ds["time"].values.tolist(), "angles": ds["inclination_angle"].values.tolist(),
             "seconds": time.perf_counter() - start}
 
@@ -87,6 +90,12 @@ def refined(job: tuple[tuple[float, float, float], str]) -> dict[str, object]:
 def threshold(job: tuple[float, float, float]) -> dict[str, object]:
     ra, lam, ca = job
     return one((ra, lam, ca, "default"), t_end=160.0)
+
+
+def _points(result: dict) -> str:
+    """The final N, and the strain units at which it doubled."""
+    at = ", ".join(f"{t:.4g}" for t in result["refined_at"])
+    return f"{result['points']}" + (f" ({at})" if at else "")
 
 
 def _header(title: str, columns: list[str]) -> None:
@@ -169,17 +178,17 @@ def grid_table(store: Path, processes: int) -> None:
     done = _cached(store, cases, one, processes)
     _header(f"Defaults only, t = {T_END:g}: R_A, lambda, Ca, initial kind",
             ["R_A", "lambda", "Ca", "kind", "status", "area error", "length error", "angle",
-             "smallest step", "wall s"])
+             "smallest step", "N (refined at t)", "wall s"])
     worst = 0.0
     for c in cases:
         r = done[str(c)]
         if "area" not in r:
-            print(f"| {c[0]} | {c[1]:g} | {c[2]:g} | {c[3]} | {r['status']} | | | | | |")
+            print(f"| {c[0]} | {c[1]:g} | {c[2]:g} | {c[3]} | {r['status']} | | | | | | |")
             continue
         worst = max(worst, r["area"], r["length"])
         print(f"| {c[0]} | {c[1]:g} | {c[2]:g} | {c[3]} | {r['status']} | {r['area']:.1e} | "
               f"{r['length']:.1e} | {r['angle']:.5f} | {r['smallest_step']:.1e} | "
-              f"{r['seconds']:.1f} |")
+              f"{_points(r)} | {r['seconds']:.1f} |")
     print(f"largest relative area or length error at t = {T_END:g}: {worst:.1e}")
 
 

@@ -226,3 +226,35 @@ def test_interpolate_periodic_is_the_reference_for_the_shift():
     sliding = SlidingLabels.build(curve, (f + alpha)[None])
     got = sliding.at(np.array([0.7]))[0]
     assert np.max(np.abs(got - (interpolate_periodic(f, alpha - 0.7) + alpha - 0.7))) < 1e-13
+
+
+def _refining(numerics=None):
+    """An R_A 0.7 ellipse with mode-3 bending at N 16: the points cannot hold its area to the
+    tolerance, so the run refines (to 64 here, the limit set)."""
+    return bim({"reduced_area": 0.7, "capillary": 1.0},
+               {"points": 16, "max_points": 64, "t_end": 3.0, **(numerics or {})},
+               initial={"kind": "ellipse"}, membrane={"bending": [{"mode": 3, "amplitude": 0.2}]})
+
+
+def test_a_membrane_that_outgrows_its_points_is_refined():
+    """N 16 drifts by 1.3e-5 over t = 3 (kept at 16); with refinement allowed N doubles after
+    the first strain unit, to 64, and from there the drift per strain unit is that of a run
+    at N 64 from the start: within twice the tolerance. All frames are saved at the final N
+    (``points`` records the N of each), and the angle agrees with the N 64 run to 4e-4, the
+    error left from the first unit at N 16 (the kept N 16 run: 1.6e-3)."""
+    refined = run_bim(_refining())
+    kept = run_bim(_refining({"max_points": 16}))
+    fine = run_bim(_refining({"points": 64}))
+    points = refined["points"].values
+    assert refined.attrs["status"] == "complete" and refined.sizes["point"] == 64
+    assert points[0] == 16 and points[-1] == 64 and np.all(np.diff(points) >= 0)
+    assert np.all(kept["points"].values == 16) and kept.sizes["point"] == 16
+    after = int(np.argmax(points == 64))
+    t = refined["time"].values
+    for name in ("area", "length"):
+        v = refined[name].values[after:]
+        assert np.max(np.abs(v / v[0] - 1.0)) <= 2 * 1e-7 * (t[-1] - t[after])
+    angle = {name: float(ds["inclination_angle"][-1])
+             for name, ds in (("refined", refined), ("kept", kept), ("fine", fine))}
+    assert abs(angle["refined"] - angle["fine"]) < 1e-3
+    assert abs(angle["kept"] - angle["fine"]) > abs(angle["refined"] - angle["fine"])

@@ -232,6 +232,9 @@ def test_spontaneous_curvature_mirrors_bending_at_leading_order():
     ({"reduced_area": 0.6}, {"t_end": 0.3, "checkpoint_every": 7, "points": 64,
                              "tangential_velocity": "ale", "adaptive": True, "filter": False,
                              "spacing": "parameter"}, {"mode": 3, "amplitude": 0.2}),
+    # killed after N was refined from 16 (at t = 1.1; killed at t = 1.7)
+    ({"reduced_area": 0.7}, {"t_end": 3.0, "checkpoint_every": 7, "points": 16,
+                             "max_points": 64}, {"mode": 3, "amplitude": 0.2}),
 ])
 def test_checkpoint_resume_is_bitwise(tmp_path, physics, numerics, membrane):
     cfg = bim(physics, numerics, membrane={"bending": [membrane]},
@@ -250,7 +253,7 @@ def test_checkpoint_resume_is_bitwise(tmp_path, physics, numerics, membrane):
         run_bim(cfg, progress=kill, checkpoint=ckpt)
     assert ckpt.is_file()
     resumed = run_bim(cfg, checkpoint=ckpt, resume=True)
-    for name in ("x", "y", "tension", "inclination_angle", "bending", "time_step"):
+    for name in ("x", "y", "tension", "inclination_angle", "bending", "time_step", "points"):
         assert np.array_equal(resumed[name].values, reference[name].values, equal_nan=True)
 
 

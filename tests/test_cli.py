@@ -178,6 +178,23 @@ def test_simulate_bim_writes_a_trajectory(tmp_path: Path) -> None:
     assert not (tmp_path / "bim.nc.ckpt").exists()  # removed once the trajectory is written
 
 
+def test_simulate_says_when_n_was_refined(tmp_path: Path) -> None:
+    config = write(tmp_path / "coarse.toml", """engine = "bim"
+[physics]
+reduced_area = 0.7
+capillary = 1.0
+[numerics]
+points = 16
+max_points = 32
+t_end = 1.5
+""")
+    out = tmp_path / "coarse.nc"
+    result = runner.invoke(app, ["simulate", str(config), "--out", str(out)])
+    assert result.exit_code == 0, result.stderr
+    assert "N refined 16 -> 32" in result.stderr.splitlines()[-1]
+    assert read_trajectory(out).sizes["point"] == 32
+
+
 @pytest.mark.parametrize(("reduced_area", "extra", "needles"), [
     ("1.0", "", ("reduced_area", "circle")),  # an exact circle
     ("0.5", '[initial]\nkind = "modes"\n', ("initial.kind", "ellipse")),  # unreachable shape

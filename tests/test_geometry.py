@@ -21,6 +21,7 @@ from mcvesicle.geometry import (
     resample_equal_arclength,
     shape_with_reduced_area,
     unwrap_inclination,
+    upsample_periodic,
 )
 
 TWO_PI = 2.0 * np.pi
@@ -308,6 +309,21 @@ def test_interpolate_periodic_batch_axes() -> None:
     assert values.shape == (3, 2, 4)
     assert np.max(np.abs(values - exact)) <= 1e-14
     assert np.max(np.abs(interpolate_periodic(f[0], targets) - exact[0])) <= 1e-14
+
+
+def test_upsampling_keeps_the_curve_and_its_integrals() -> None:
+    """Resampling a 16-point curve to 64 points interpolates it (every 4th new point is an
+    old one) and keeps the curve: the area of the 16-point sample, computed exactly at 64
+    points, is the area of the trigonometric polynomial, which a 128-point resampling gives
+    again; the mean of a field (the trapezoid rule) is unchanged."""
+    t = grid(16)
+    x, y = 1.3 * np.cos(t) + 0.1 * np.cos(2 * t), np.sin(t) + 0.05 * np.sin(3 * t)
+    fine = [upsample_periodic(np.stack([x, y]), m) for m in (64, 128)]
+    assert np.max(np.abs(fine[0][:, ::4] - np.stack([x, y]))) <= 1e-15
+    areas = [Curve.from_points(*f).area for f in fine]
+    assert abs(areas[0] - areas[1]) <= 1e-14 * areas[1]
+    assert abs(areas[1] - 1.3 * np.pi) <= 1e-13  # x y' has no product of the 2- and 3-modes
+    assert abs(upsample_periodic(x, 64).mean() - x.mean()) <= 1e-15
 
 
 def warped_ellipse(n: int, e: float = 0.3) -> Curve:

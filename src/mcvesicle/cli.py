@@ -97,7 +97,11 @@ def _simulate(
         checkpoint.unlink(missing_ok=True)
     status = ds.attrs["status"]
     if not quiet:
-        typer.echo(f"{out}: {status}, {ds.sizes['time']} frames, "
+        refined = ""
+        if "points" in ds and ds["points"].values[0] != ds["points"].values[-1]:
+            refined = (f", N refined {ds['points'].values[0]:.0f} -> "
+                       f"{ds['points'].values[-1]:.0f}")
+        typer.echo(f"{out}: {status}, {ds.sizes['time']} frames{refined}, "
                    f"{time.perf_counter() - start:.2f} s", err=True)
     if status != "complete":
         raise typer.Exit(1)

@@ -148,6 +148,9 @@ class Numerics(BaseModel):
     t_end: Float = Field(default=10.0, gt=0.0)
     dt: Float = Field(default=0.01, gt=0.0)
     points: Int = Field(default=64, ge=8, le=8192)
+    # bim: the run doubles N (up to this) when the membrane outgrows its resolution;
+    # None: max(256, points)
+    max_points: Int | None = Field(default=None, ge=8, le=8192)
     modes: Int | None = Field(default=None, ge=2, le=256)
     closure: Literal["area", "paper"] = "area"
     advection: Literal["mean", "full"] = "mean"
@@ -168,12 +171,20 @@ class Numerics(BaseModel):
     linear_solver: Literal["gmres", "direct"] = "gmres"  # bim: how each step's system is solved
     linear_tol: Float = Field(default=1e-12, ge=1e-15, le=1e-6)  # gmres relative residual
 
+    @property
+    def points_limit(self) -> int:
+        """The most points a bim run may refine to (``max_points``, default max(256, N))."""
+        return max(256, self.points) if self.max_points is None else self.max_points
+
     @model_validator(mode="after")
     def _steps(self) -> Numerics:
         if self.dt > self.t_end:
             raise ValueError(f"dt ({self.dt}) must not exceed t_end ({self.t_end})")
         if self.points % 2:
             raise ValueError(f"points must be even, got {self.points}")
+        if self.max_points is not None and self.max_points < self.points:
+            raise ValueError(f"max_points ({self.max_points}) must be at least points "
+                             f"({self.points})")
         if self.tangential_velocity == "ale" and self.reparametrize_every:
             raise ValueError("reparametrize_every: ALE points (tangential_velocity = 'ale') "
                              "stay equispaced in arclength and need none; set it to 0 or use "

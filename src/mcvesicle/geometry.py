@@ -177,13 +177,15 @@ class Curve:
         if np.any(dtheta <= 0.0):
             raise DegenerateShapeError("curve is not star-shaped about its centroid")
         scale = (self.length / (2.0 * np.pi))[..., None]
-        rho = np.sqrt(r2) / scale
-        theta = np.arctan2(v, u)
-        n = np.arange(n_modes + 1)
-        phase = n * theta[..., None]  # (..., N, n_modes+1)
-        weight = (rho * dtheta)[..., None] * (2.0 * np.pi / self.n_points) / np.pi
-        a = (weight * np.cos(phase)).sum(axis=-2)
-        b = (weight * np.sin(phase)).sum(axis=-2)
+        r = np.sqrt(r2)
+        weight = (r / scale) * dtheta * (2.0 / self.n_points)
+        # exp(i n theta) as powers of (u + i v)/r: no trigonometric function per mode.
+        powers = np.empty((*u.shape, n_modes + 1), dtype=complex)
+        powers[..., 0] = 1.0
+        powers[..., 1:] = ((u + 1j * v) / r)[..., None]
+        np.cumprod(powers, axis=-1, out=powers)
+        c = np.einsum("...j,...jn->...n", weight, powers)
+        a, b = c.real.copy(), c.imag.copy()
         a[..., 0] = a[..., 0] / 2.0 - 1.0
         return a, b
 
@@ -259,6 +261,13 @@ def interpolate_periodic(f: ArrayLike, alpha: ArrayLike) -> Array:
         k = np.append(k, n // 2)
         c = np.append(c, c[..., n // 2 : n // 2 + 1], axis=-1)
     return np.real(c @ np.exp(1j * np.outer(k, np.asarray(alpha, dtype=float))))
+
+
+def upsample_periodic(f: ArrayLike, m: int) -> Array:
+    """Samples (..., N) equispaced on [0, 2 pi) resampled to m >= N equispaced points by
+    trigonometric interpolation: exact for data that are a trigonometric polynomial of the
+    N points, and every (m/N)-th new sample is an old one."""
+    return interpolate_periodic(f, 2.0 * np.pi * np.arange(m) / m)
 
 
 def shape_with_reduced_area(

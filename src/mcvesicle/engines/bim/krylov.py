@@ -212,7 +212,7 @@ class FrozenLU:
 
     def stale(self, key: tuple[float, float]) -> NDArray[np.bool_]:
         """Systems whose factors were made for another step (or not yet at all)."""
-        return ~np.all(self.keys == np.asarray(key), axis=1)
+        return ~(self.keys == np.asarray(key)).all(axis=1)
 
     def renew(self, matrices: Array, key: tuple[float, float], which: NDArray[np.bool_]
               ) -> None:

@@ -1,12 +1,15 @@
 """Run the boundary-integral engine: one vesicle or an ensemble advanced together.
 
-The loop takes geometrically growing start-up steps over [0, dt] (so that the fast initial
-relaxation is resolved), then constant steps dt with the configured scheme. After every
-step a monitor checks the area and length against their initial values; a non-finite
-value or a drift past ``numerics.area_tol`` / ``length_tol`` stops that vesicle with
-status ``failed: <reason>``, and everything computed before is kept; so does a linear
-solve that misses ``numerics.linear_tol``. A checkpoint file holding the whole state
-(history, step, saved frames, the linear solver's factors) is written atomically every
+The loop takes steps dt 2^-level chosen by the error control
+(:class:`.timestepping.StepControl`; with ``numerics.adaptive = false``, geometrically
+growing start-up steps over [0, dt], then constant steps dt). When a membrane drifts by more
+than twice the tolerance within a strain unit, N doubles, up to ``numerics.max_points``,
+and the state and the saved frames are resampled. After every step a monitor checks the
+area and length against their initial values; a non-finite value or a drift past
+``numerics.area_tol`` / ``length_tol`` stops that vesicle with status ``failed: <reason>``,
+and everything computed before is kept; so does a linear solve that misses
+``numerics.linear_tol``. A checkpoint file holding the whole state (history, step, saved
+frames, the linear solver's factors) is written atomically every
 ``numerics.checkpoint_every`` steps, so that a killed run resumes and ends bitwise as an
 uninterrupted one.
 """
@@ -31,6 +34,7 @@ from ...geometry import (
     interpolate_periodic,
     resample_equal_arclength,
     unwrap_inclination,
+    upsample_periodic,
 )
 from ...initial import initial_points
 from ...io import make_trajectory, save_arrays_atomically
@@ -52,9 +56,9 @@ Progress = Callable[[float], None]
 FINE_LABELS = 1024
 
 #: Configuration fields that must agree across an ensemble (one batched step for all).
-SHARED_NUMERICS = ("points", "dt", "t_end", "order", "startup", "filter", "checkpoint_every",
-                   "reparametrize_every", "linear_solver", "linear_tol", "tangential_velocity",
-                   "adaptive", "tolerance")
+SHARED_NUMERICS = ("points", "max_points", "dt", "t_end", "order", "startup", "filter",
+                   "checkpoint_every", "reparametrize_every", "linear_solver", "linear_tol",
+                   "tangential_velocity", "adaptive", "tolerance")
 
 
 @dataclass
@@ -68,9 +72,11 @@ class _Frames:
     step_size: list[float] = field(default_factory=list)  # smallest step since the last frame
     steps: list[int] = field(default_factory=list)  # steps accepted since t = 0
     rejected: list[int] = field(default_factory=list)  # attempts rejected since t = 0
+    points: list[int] = field(default_factory=list)  # N of the run at the frame
 
     def add(self, t: float, x: Array, sigma: Array, labels: Array, h: float, steps: int,
             rejected: int) -> None:
+        self.points.append(x.shape[-1] // 2)
         self.time.append(t)
         self.step_size.append(h)
         self.steps.append(steps)
@@ -78,6 +84,12 @@ class _Frames:
         self.positions.append(x.copy())
         self.tension.append(sigma.copy())
         self.labels.append(labels.copy())
+
+    def upsample(self, m: int) -> None:
+        """Resample every saved frame to m points (exact for band-limited data)."""
+        self.positions = list(_upsample_positions(np.stack(self.positions), m))
+        self.tension = list(upsample_periodic(np.stack(self.tension), m))
+        self.labels = list(_upsample_labels(np.stack(self.labels), m))
 
 
 @dataclass
@@ -90,7 +102,8 @@ class _State:
     the history [Phi^n, Phi^(n-1)] of the arclength by which the material has slid past the
     points, and the sliding speed c of the next step, (K,) each. The step controller's
     state: the level, the time in ticks, the area and length of the last accepted step, and
-    what it knows of the step being tried (:class:`.timestepping.StepControl`)."""
+    what it knows of the step being tried (:class:`.timestepping.StepControl`); and the
+    reference from which the drift that doubles N is measured. N is that of the history."""
 
     history: list[Array]
     labels: Array
@@ -117,10 +130,16 @@ class _State:
     h_prev: float = 0.0
     step: int = 0
     rejected: int = 0  # attempts rejected so far
+    # area, length and time at the start of the strain unit (or the refinement of N) from
+    # which the drift that decides on refinement is measured
+    reference_area: Array | None = None
+    reference_length: Array | None = None
+    reference_time: float = 0.0
     frames: _Frames = field(default_factory=_Frames)
 
     def save(self, path: Path) -> None:
         """Write atomically (temporary file, fsync, rename)."""
+        assert self.reference_area is not None and self.reference_length is not None
         arrays: dict[str, Any] = {f"frozen_{n}": a for n, a in self.frozen.state().items()}
         save_arrays_atomically(
             path,
@@ -145,6 +164,9 @@ class _State:
             step_size=np.array(self.frames.step_size),
             frame_steps=np.array(self.frames.steps, dtype=np.int64),
             frame_rejected=np.array(self.frames.rejected, dtype=np.int64),
+            frame_points=np.array(self.frames.points, dtype=np.int64),
+            reference=np.stack([self.reference_area, self.reference_length]),
+            reference_time=self.reference_time,
             control=np.array([self.level, self.ticks, self.stalls, self.chain, self.calm,
                               self.rejected], dtype=np.int64),
             control_errors=np.array([self.rejected_error, self.floor, self.smallest,
@@ -154,19 +176,22 @@ class _State:
         )
 
     @classmethod
-    def load(cls, path: Path, k: int, n: int) -> _State:
+    def load(cls, path: Path, k: int, points: Sequence[int]) -> _State:
+        """The state saved at ``path``, for K vesicles at one of the point counts allowed."""
         with np.load(path) as data:
-            if data["history0"].shape != (k, 2 * n):
+            shape = data["history0"].shape
+            if shape[0] != k or shape[1] // 2 not in points or shape[1] % 2:
                 raise ValueError(f"checkpoint {path} does not match this configuration")
             frames = _Frames(list(data["time"]), list(data["positions"]),
                              list(data["tension"]), list(data["frame_labels"]),
                              [float(h) for h in data["step_size"]],
                              [int(v) for v in data["frame_steps"]],
-                             [int(v) for v in data["frame_rejected"]])
+                             [int(v) for v in data["frame_rejected"]],
+                             [int(v) for v in data["frame_points"]])
             level, ticks, stalls, chain, calm, rejected = (int(v) for v in data["control"])
             rejected_error, floor, smallest, probe, growth = (
                 float(v) for v in data["control_errors"])
-            frozen = FrozenLU(k, 3 * n)
+            frozen = FrozenLU(k, 3 * (shape[1] // 2))
             frozen.restore({name[7:]: data[name] for name in data.files
                             if name.startswith("frozen_")})
             return cls(
@@ -195,6 +220,9 @@ class _State:
                 h_prev=float(data["h_prev"]),
                 step=int(data["step"]),
                 rejected=rejected,
+                reference_area=data["reference"][0].copy(),
+                reference_length=data["reference"][1].copy(),
+                reference_time=float(data["reference_time"]),
                 frames=frames,
             )
 
@@ -297,6 +325,21 @@ class SlidingLabels:
         return periodic + self.places - shift[:, None]
 
 
+def _upsample_positions(xs: Array, m: int) -> Array:
+    """Stacked positions (..., 2N) resampled to m points (:func:`upsample_periodic`)."""
+    n = xs.shape[-1] // 2
+    return np.concatenate([upsample_periodic(xs[..., :n], m),
+                           upsample_periodic(xs[..., n:], m)], axis=-1)
+
+
+def _upsample_labels(labels: Array, m: int) -> Array:
+    """Material labels (..., N) resampled to m points: their periodic part label - alpha is
+    interpolated."""
+    n = labels.shape[-1]
+    return (upsample_periodic(labels - 2.0 * np.pi * np.arange(n) / n, m)
+            + 2.0 * np.pi * np.arange(m) / m)
+
+
 def _aligned_level(ticks: int, level: int) -> int:
     """The coarsest level <= ``level`` whose steps start at ``ticks``."""
     while level > 0 and ticks % (1 << (FINEST - level + 1)) == 0:
@@ -369,6 +412,7 @@ def _run(
     curve0 = curve_of(x0)
 
     fields = MaterialFields.of(configs)
+    uniform = fields.uniform
 
     def physics_for(labels: Array, speed: Array) -> Physics:
         b, h = fields.at(labels, speed)
@@ -391,18 +435,48 @@ def _run(
     control = StepControl(num.tolerance if num.adaptive else 0.0, scheme.order)
     save_every = configs[0].output.save_every
 
+    # N doubles when the conserved quantities drift by more than the tolerance allows
+    refining = control.tolerance > 0.0
+    allowed = [n << j for j in range(16) if n << j <= num.points_limit]
     if resume and checkpoint is not None and checkpoint.is_file():
-        state = _State.load(checkpoint, k, n)
+        state = _State.load(checkpoint, k, allowed)
+        n = state.history[0].shape[-1] // 2
     else:
         state = _State([x0, x0], labels=labels0, stretch=curve0.speed, status=["complete"] * k,
                        stopped=[-1] * k, frozen=FrozenLU(k, 3 * n),
                        multiplier=np.zeros((k, n)), solved=np.ones(k, dtype=bool),
-                       phase=[np.zeros(k), np.zeros(k)], slide=np.zeros(k))
+                       phase=[np.zeros(k), np.zeros(k)], slide=np.zeros(k),
+                       reference_area=area0.copy(), reference_length=length0.copy())
         state.frames.add(0.0, x0, np.full((k, n), np.nan), labels0, 0.0, 0, 0)  # no tension
     frames = state.frames
     physics = physics_for(state.labels, state.stretch)
-    sliding = (SlidingLabels.build(curve0, labels0) if num.tangential_velocity == "ale"
-               else None)
+
+    def sliding_labels(m: int) -> SlidingLabels | None:
+        """The ALE labels of m points, built from the initial curve resampled to m."""
+        if num.tangential_velocity != "ale":
+            return None
+        if m == x0.shape[-1] // 2:
+            return SlidingLabels.build(curve0, labels0)
+        return SlidingLabels.build(curve_of(_upsample_positions(x0, m)),
+                                   _upsample_labels(labels0, m))
+
+    sliding = sliding_labels(n)
+
+    def refine() -> None:
+        """Double N: resample the state and the saved frames spectrally; the solver and
+        the step controller start afresh at the new resolution."""
+        nonlocal n, physics, sliding
+        n *= 2
+        state.history = [_upsample_positions(x, n) for x in state.history]
+        state.stretch = upsample_periodic(state.stretch, n)
+        state.labels = _upsample_labels(state.labels, n)
+        state.multiplier = upsample_periodic(state.multiplier, n)
+        state.frozen = FrozenLU(k, 3 * n)
+        state.area_prev, state.length_prev = area_and_length(state.history[0])
+        state.floor, state.stalls, state.rejected_error, state.probe = 0.0, 0, 0.0, 0.0
+        frames.upsample(n)
+        sliding = sliding_labels(n)
+        physics = physics_for(state.labels, state.stretch)
 
     def advance(h: float, first: bool) -> Array:
         nonlocal physics
@@ -412,8 +486,8 @@ def _run(
         if sliding is not None:  # the slid arclength Phi by the scheme's own BDF,
             # gamma0 Phi^(n+1) - Phi^ = h c, known before the solve: b and h at t^(n+1)
             phase = (coef.combine(coef.explicit, state.phase) + h * state.slide) / coef.gamma0
-            labels = sliding.at(phase)
-            if not fields.uniform:
+            if not uniform:  # uniform fields need the labels only for the output
+                labels = sliding.at(phase)
                 physics = physics_for(labels, state.stretch)
         result = step(coef, state.history, physics, h, solver, state.frozen, state.multiplier,
                       active, None if sliding is None else state.slide)
@@ -433,8 +507,15 @@ def _run(
             slide = np.where(active, state.slide + result.sliding, state.slide)  # the
             # material's mean tangential velocity
             state.phase = [np.where(active, phase, state.phase[0]), state.phase[0]]
-            state.slide, state.labels = slide, np.where(live, labels, state.labels)
+            state.slide = slide
+            if not uniform:
+                state.labels = np.where(live, labels, state.labels)
         return sigma
+
+    def sync_labels() -> None:
+        """The labels of uniform ALE membranes, from the slid arclength (before output)."""
+        if sliding is not None and uniform:
+            state.labels = sliding.at(state.phase[0])
 
     def monitor(t: float, area: Array, length: Array) -> None:
         x = state.history[0]
@@ -469,9 +550,23 @@ def _run(
         assert state.area_prev is not None and state.length_prev is not None
         drift = np.maximum(np.abs(area / state.area_prev - 1.0),
                            np.abs(length / state.length_prev - 1.0)) / h
-        failed = (~np.all(np.isfinite(x), axis=1) | ~state.solved | ~np.isfinite(drift)) & live
-        error = float(np.max(drift, where=live & ~failed, initial=0.0))
-        return error, bool(np.any(failed)), area, length
+        failed = (~np.isfinite(x).all(axis=1) | ~state.solved | ~np.isfinite(drift)) & live
+        error = float(drift.max(where=live & ~failed, initial=0.0))
+        return error, bool(failed.any()), area, length
+
+    def outgrown(t: float, area: Array, length: Array) -> bool:
+        """Whether a running membrane drifted, since the start of the current strain unit
+        (or the last refinement), by more than twice what the tolerance allows per unit:
+        the step controller keeps the time error within that, so the rest is spatial.
+        Never in the first unit: the start-up relaxation of an initial shape that N does
+        not resolve (the R_A 0.6 dumbbell) smooths that shape, it does not outgrow N."""
+        assert state.reference_area is not None and state.reference_length is not None
+        if state.reference_time < 1.0:
+            return False
+        live = np.array([s == "complete" for s in state.status])
+        drift = np.maximum(np.abs(area / state.reference_area - 1.0),
+                           np.abs(length / state.reference_length - 1.0))
+        return bool((live & (drift > 2.0 * control.tolerance)).any())
 
     end = round(num.t_end / dt) << FINEST
     out_every = save_every << FINEST
@@ -510,9 +605,17 @@ def _run(
         monitor(t, area, length)
         state.area_prev, state.length_prev = area, length  # a stopped vesicle's no longer counts
         if state.ticks % out_every == 0 or state.ticks == end:
+            sync_labels()
             frames.add(t, state.history[0], sigma, state.labels, state.smallest, state.step,
                        state.rejected)
             state.smallest = np.inf
+        if refining and n < allowed[-1] and outgrown(t, area, length):
+            refine()  # and measure the drift afresh, over the next strain unit
+            state.reference_area, state.reference_length = state.area_prev, state.length_prev
+            state.reference_time = t
+        elif t >= state.reference_time + 1.0:  # a new strain unit
+            state.reference_area, state.reference_length = area, length
+            state.reference_time = t
         if spatial:
             state.level = max(state.chain, _aligned_level(state.ticks, state.level))
         elif control.coarser(error, state.level, state.ticks, state.floor, state.calm,
@@ -525,19 +628,23 @@ def _run(
             state.frozen = FrozenLU(k, 3 * n)  # made for the old points: renew
             physics = physics_for(state.labels, state.stretch)
         if checkpoint is not None and state.step % num.checkpoint_every == 0:
+            sync_labels()
             state.save(checkpoint)
         if progress is not None and state.step % 10 == 0:
             progress(state.ticks / end)
     if progress is not None:
         progress(1.0)
     extra = {
-        "time_step": xr.DataArray(frames.step_size, attrs={
+        "time_step": xr.DataArray(np.array(frames.step_size), attrs={
             "long_name": "smallest time step since the previous frame (0 at t = 0)",
             "units": "1"}),
         "steps": xr.DataArray(np.array(frames.steps, dtype=float), attrs={
             "long_name": "time steps accepted since t = 0", "units": "1"}),
         "rejected_steps": xr.DataArray(np.array(frames.rejected, dtype=float), attrs={
             "long_name": "step attempts rejected by the error control since t = 0",
+            "units": "1"}),
+        "points": xr.DataArray(np.array(frames.points, dtype=float), attrs={
+            "long_name": "points N of the run at the frame (frames are saved at the last N)",
             "units": "1"}),
     }
     return [trajectory(configs[i], frames.time, [p[i] for p in frames.positions],
@@ -576,16 +683,17 @@ def _marked_point(pos: Array, labels: Array, cx: Array, cy: Array) -> Array:
     this is simply the point that started at polar angle 0.
     """
     n = labels.shape[-1]
-    phase = np.empty(labels.shape[0])
-    for j in range(labels.shape[0]):  # one frame at a time; output only
-        folded = np.mod(labels[j] + np.pi, 2 * np.pi) - np.pi
-        i = int(np.argmin(np.abs(folded)))
-        i2 = (i + 1) % n if folded[i] < 0 else (i - 1) % n
-        gap = np.mod(folded[i2] - folded[i] + np.pi, 2 * np.pi) - np.pi
-        w = 0.0 if folded[i] == 0.0 or gap == 0.0 else min(max(-folded[i] / gap, 0.0), 1.0)
-        x = (1 - w) * pos[j, i] + w * pos[j, i2]
-        y = (1 - w) * pos[j, n + i] + w * pos[j, n + i2]
-        phase[j] = np.arctan2(y - cy[j], x - cx[j])
+    frame = np.arange(labels.shape[0])
+    folded = np.mod(labels + np.pi, 2 * np.pi) - np.pi
+    i = np.argmin(np.abs(folded), axis=-1)
+    near = folded[frame, i]
+    i2 = np.where(near < 0, (i + 1) % n, (i - 1) % n)
+    gap = np.mod(folded[frame, i2] - near + np.pi, 2 * np.pi) - np.pi
+    ratio = np.divide(-near, gap, out=np.zeros_like(gap), where=(near != 0.0) & (gap != 0.0))
+    w = np.clip(ratio, 0.0, 1.0)
+    x = (1 - w) * pos[frame, i] + w * pos[frame, i2]
+    y = (1 - w) * pos[frame, n + i] + w * pos[frame, n + i2]
+    phase = np.arctan2(y - cy, x - cx)
     return np.unwrap(phase)
 
 

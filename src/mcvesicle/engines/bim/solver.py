@@ -114,7 +114,7 @@ def area_and_length(xs: Array) -> tuple[Array, Array]:
     d = xs.reshape(*xs.shape[:-1], 2, n) @ differentiation_matrix(n).T
     x, y, dx, dy = xs[..., :n], xs[..., n:], d[..., 0, :], d[..., 1, :]
     h = 2.0 * np.pi / n
-    return 0.5 * h * np.sum(x * dy - y * dx, axis=-1), h * np.sum(np.hypot(dx, dy), axis=-1)
+    return 0.5 * h * (x * dy - y * dx).sum(axis=-1), h * np.hypot(dx, dy).sum(axis=-1)
 
 
 @dataclass(frozen=True)
@@ -229,7 +229,7 @@ def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float,
         key = (coef.gamma0, dt)
         live = np.ones(k, dtype=bool) if active is None else active
         stale = frozen.stale(key) & live
-        if np.any(stale):
+        if stale.any():
             frozen.renew(system.matrix(stale), key, stale)
         guess = np.empty((k, n3))
         guess[:, :n2] = coef.combine(coef.extrapolation, history)
@@ -237,9 +237,9 @@ def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float,
         result = system.gmres(frozen, guess, solver.tol, solver.maxiter, live)
         retry = ~result.converged
         slow = result.converged & (result.iterations > solver.renew_after)
-        if np.any(retry | slow):
+        if (retry | slow).any():
             frozen.renew(system.matrix(retry | slow), key, retry | slow)
-        if np.any(retry):  # fresh factors of this very matrix: one iteration
+        if retry.any():  # fresh factors of this very matrix: one iteration
             again = system.gmres(frozen, result.solution, solver.tol, solver.maxiter, retry)
             result = KrylovResult(np.where(retry[:, None], again.solution, result.solution),
                                   result.iterations + again.iterations,
@@ -248,8 +248,8 @@ def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float,
     x_new = sol[:, :n2]
     velocity = (coef.gamma0 * x_new - coef.combine(coef.explicit, history)) / dt
     tx, ty = system.ops.tangent
-    weight = physics.stretch0 / np.sum(physics.stretch0, axis=-1, keepdims=True)
-    sliding = np.sum(weight * (tx * velocity[:, :n2 // 2] + ty * velocity[:, n2 // 2:]), axis=-1)
+    weight = physics.stretch0 / physics.stretch0.sum(axis=-1, keepdims=True)
+    sliding = (weight * (tx * velocity[:, :n2 // 2] + ty * velocity[:, n2 // 2:])).sum(axis=-1)
     return StepResult(x_new, sol[:, n2:], sol[:, n2:] + system.ops.tension_shift, converged,
                       sliding)
 
@@ -271,7 +271,7 @@ def assemble(coef: Coefficients, history: list[Array], physics: Physics, dt: flo
     single = single_layer_matrix(curve)
     ops = membrane_operators(curve, physics.bending, physics.curvature, physics.capillary)
     a_op = None
-    if not np.all(lam == 1.0):
+    if not (lam == 1.0).all():
         a_op = (0.5 * (1.0 + lam))[:, None, None] * _identity(2 * n) - (1.0 - lam)[
             :, None, None] * double_layer_matrix(curve)
     ux, uy = background_velocity(physics.flow, xs[:, :n], xs[:, n:], physics.width)
