@@ -94,8 +94,8 @@ def threshold(job: tuple[float, float, float]) -> dict[str, object]:
 
 def _points(result: dict) -> str:
     """The final N, and the strain units at which it doubled."""
-    at = ", ".join(f"{t:.4g}" for t in result["refined_at"])
-    return f"{result['points']}" + (f" ({at})" if at else "")
+    at = ", ".join(f"{t:.4g}" for t in result.get("refined_at", []))
+    return f"{result.get('points', '?')}" + (f" ({at})" if at else "")
 
 
 def _header(title: str, columns: list[str]) -> None:
@@ -153,8 +153,11 @@ def threshold_table(store: Path, processes: int) -> None:
         said = {"tumbling": f"tumbles (first at t = {value:.0f})",
                 "tank-treading": f"tank-treads at {r['angle']:.4f}",
                 "unsettled": f"undecided (the angle moved by {value:+.4f} over the last 5)"}
-        print(f"R_A {job[0]}, lambda {job[1]}, Ca {job[2]:g}: {said[motion]}, area error "
-              f"{r['area']:.1e}, {r['status']}")
+        angles, times = np.array(r["angles"]), np.array(r["times"])
+        below = (f", angle below zero from t = {times[np.argmax(angles < 0)]:.0f} (minimum "
+                 f"{angles.min():.2f})" if np.any(angles < 0) else "")
+        print(f"R_A {job[0]}, lambda {job[1]}, Ca {job[2]:g}: {said[motion]}{below}, area "
+              f"error {r['area']:.1e}, N {_points(r)}, {r['status']}")
 
 
 def main() -> None:
