@@ -112,12 +112,14 @@ def bim_rows() -> list[Row]:
                  f"stepping cost = {best_stepping / (steps * t_lu):.2f} LU per step "
                  f"({steps} steps)"))
     for n in (32, 64, 128, 256):
-        steps = 200 if n < 256 else 50
-        short, long = _shear_065(n, 0.01), _shear_065(n, 0.01 * (steps + 1))
+        # The steps after the start-up [0, dt], counted: error-controlled steps may halve.
+        strain = 2.0 if n < 256 else 0.5
+        short, long = _shear_065(n, 0.01), _shear_065(n, 0.01 + strain)
+        steps = int(run_bim(long)["steps"].values[-1] - run_bim(short)["steps"].values[-1])
         t_short = _best_of(partial(run_bim, short), repeat=2)
         t_long = _best_of(partial(run_bim, long), repeat=2)
         rows.append((f"bim, time per step, N = {n}", f"{(t_long - t_short) / steps * 1e3:.2f} ms",
-                     ""))
+                     f"{steps} steps over t = {strain:g} after the start-up"))
     # Ensemble of K = 64 at N = 32 against 64 single runs, 100 steps each.
     k, steps = 64, 100
     configs = [_shear_065(32, steps * 0.01).replace({"physics.viscosity_ratio": 1.0 + 0.02 * i})
