@@ -114,6 +114,26 @@ def _cached(store: Path, jobs: list, run, processes: int) -> dict[str, dict]:
     return done
 
 
+def grid_table(store: Path, processes: int) -> None:
+    cases = list(itertools.product(REDUCED_AREAS, VISCOSITY_RATIOS, CAPILLARIES, KINDS))
+    done = _cached(store, cases, one, processes)
+    _header(f"Defaults only, t = {T_END:g}: R_A, lambda, Ca, initial kind",
+            ["R_A", "lambda", "Ca", "kind", "status", "area error", "length error", "angle",
+             "smallest step", "N (refined at t)", "wall s"])
+    worst = 0.0
+    for c in cases:
+        r = done[str(c)]
+        if "area" not in r:
+            print(f"| {c[0]} | {c[1]:g} | {c[2]:g} | {c[3]} | {r['status']} | | | | | | |")
+            continue
+        worst = max(worst, r["area"], r["length"])
+        print(f"| {c[0]} | {c[1]:g} | {c[2]:g} | {c[3]} | {r['status']} | {r['area']:.1e} | "
+              f"{r['length']:.1e} | {r['angle']:.5f} | {r['smallest_step']:.1e} | "
+              f"{_points(r)} | {r['seconds']:.1f} |")
+    print(f"largest relative area or length error at t = {T_END:g}: {worst:.1e}")
+
+
+
 def convergence_table(store: Path, processes: int) -> None:
     jobs = [(case, name) for case in CONVERGENCE for name in REFINED]
     done = _cached(store, jobs, refined, processes)
@@ -174,25 +194,6 @@ def main() -> None:
         convergence_table(args.store / "bim_convergence.json", args.processes)
     if args.section in ("threshold", "all"):
         threshold_table(args.store / "bim_threshold.json", args.processes)
-
-
-def grid_table(store: Path, processes: int) -> None:
-    cases = list(itertools.product(REDUCED_AREAS, VISCOSITY_RATIOS, CAPILLARIES, KINDS))
-    done = _cached(store, cases, one, processes)
-    _header(f"Defaults only, t = {T_END:g}: R_A, lambda, Ca, initial kind",
-            ["R_A", "lambda", "Ca", "kind", "status", "area error", "length error", "angle",
-             "smallest step", "N (refined at t)", "wall s"])
-    worst = 0.0
-    for c in cases:
-        r = done[str(c)]
-        if "area" not in r:
-            print(f"| {c[0]} | {c[1]:g} | {c[2]:g} | {c[3]} | {r['status']} | | | | | | |")
-            continue
-        worst = max(worst, r["area"], r["length"])
-        print(f"| {c[0]} | {c[1]:g} | {c[2]:g} | {c[3]} | {r['status']} | {r['area']:.1e} | "
-              f"{r['length']:.1e} | {r['angle']:.5f} | {r['smallest_step']:.1e} | "
-              f"{_points(r)} | {r['seconds']:.1f} |")
-    print(f"largest relative area or length error at t = {T_END:g}: {worst:.1e}")
 
 
 if __name__ == "__main__":

@@ -87,9 +87,10 @@ class _Frames:
 
     def upsample(self, m: int) -> None:
         """Resample every saved frame to m points (exact for band-limited data)."""
-        self.positions = list(_upsample_positions(np.stack(self.positions), m))
+        alpha = _parameter(m)
+        self.positions = list(_positions_at(np.stack(self.positions), alpha))
         self.tension = list(upsample_periodic(np.stack(self.tension), m))
-        self.labels = list(_upsample_labels(np.stack(self.labels), m))
+        self.labels = list(_labels_at(np.stack(self.labels), alpha))
 
 
 @dataclass
@@ -115,6 +116,11 @@ class _State:
     solved: NDArray[np.bool_]  # did the last step's linear solve converge, (K,)
     phase: list[Array]
     slide: Array
+    # area and length (K,) and time at the start of the strain unit (or the refinement of N)
+    # from which the drift that decides on refinement is measured
+    reference_area: Array
+    reference_length: Array
+    reference_time: float
     level: int = 0  # the step is dt 2^-level
     ticks: int = 0  # time in units of dt 2^-FINEST
     area_prev: Array | None = None  # area and length after the last accepted step, (K,)
@@ -130,16 +136,10 @@ class _State:
     h_prev: float = 0.0
     step: int = 0
     rejected: int = 0  # attempts rejected so far
-    # area, length and time at the start of the strain unit (or the refinement of N) from
-    # which the drift that decides on refinement is measured
-    reference_area: Array | None = None
-    reference_length: Array | None = None
-    reference_time: float = 0.0
     frames: _Frames = field(default_factory=_Frames)
 
     def save(self, path: Path) -> None:
         """Write atomically (temporary file, fsync, rename)."""
-        assert self.reference_area is not None and self.reference_length is not None
         arrays: dict[str, Any] = {f"frozen_{n}": a for n, a in self.frozen.state().items()}
         save_arrays_atomically(
             path,
@@ -325,19 +325,22 @@ class SlidingLabels:
         return periodic + self.places - shift[:, None]
 
 
-def _upsample_positions(xs: Array, m: int) -> Array:
-    """Stacked positions (..., 2N) resampled to m points (:func:`upsample_periodic`)."""
+def _parameter(n: int) -> Array:
+    """The N equispaced parameter values alpha_j = 2 pi j / N of the points."""
+    return 2.0 * np.pi * np.arange(n) / n
+
+
+def _positions_at(xs: Array, alpha: Array) -> Array:
+    """Stacked positions (..., 2N) interpolated spectrally at the parameter values alpha."""
     n = xs.shape[-1] // 2
-    return np.concatenate([upsample_periodic(xs[..., :n], m),
-                           upsample_periodic(xs[..., n:], m)], axis=-1)
+    return np.concatenate([interpolate_periodic(xs[..., :n], alpha),
+                           interpolate_periodic(xs[..., n:], alpha)], axis=-1)
 
 
-def _upsample_labels(labels: Array, m: int) -> Array:
-    """Material labels (..., N) resampled to m points: their periodic part label - alpha is
-    interpolated."""
-    n = labels.shape[-1]
-    return (upsample_periodic(labels - 2.0 * np.pi * np.arange(n) / n, m)
-            + 2.0 * np.pi * np.arange(m) / m)
+def _labels_at(labels: Array, alpha: Array) -> Array:
+    """Material labels (..., N) at the parameter values alpha: their periodic part
+    label - alpha is interpolated."""
+    return interpolate_periodic(labels - _parameter(labels.shape[-1]), alpha) + alpha
 
 
 def _aligned_level(ticks: int, level: int) -> int:
@@ -356,16 +359,14 @@ def _reparametrize(history: list[Array], labels: Array) -> tuple[list[Array], Ar
     """
     k, n2 = history[0].shape
     n = n2 // 2
-    alpha = 2.0 * np.pi * np.arange(n) / n
     new_hist = [h.copy() for h in history]
     new_labels = labels.copy()
     for i in range(k):
         curve = Curve.from_points(history[0][i, :n], history[0][i, n:])
         a_new = resample_equal_arclength(curve, n)
         for level, h in enumerate(history):
-            new_hist[level][i] = np.concatenate(
-                [interpolate_periodic(h[i, :n], a_new), interpolate_periodic(h[i, n:], a_new)])
-        new_labels[i] = interpolate_periodic(labels[i] - alpha, a_new) + a_new
+            new_hist[level][i] = _positions_at(h[i], a_new)
+        new_labels[i] = _labels_at(labels[i], a_new)
     return new_hist, new_labels
 
 
@@ -446,7 +447,8 @@ def _run(
                        stopped=[-1] * k, frozen=FrozenLU(k, 3 * n),
                        multiplier=np.zeros((k, n)), solved=np.ones(k, dtype=bool),
                        phase=[np.zeros(k), np.zeros(k)], slide=np.zeros(k),
-                       reference_area=area0.copy(), reference_length=length0.copy())
+                       reference_area=area0.copy(), reference_length=length0.copy(),
+                       reference_time=0.0)
         state.frames.add(0.0, x0, np.full((k, n), np.nan), labels0, 0.0, 0, 0)  # no tension
     frames = state.frames
     physics = physics_for(state.labels, state.stretch)
@@ -455,34 +457,42 @@ def _run(
         """The ALE labels of m points, built from the initial curve resampled to m."""
         if num.tangential_velocity != "ale":
             return None
-        if m == x0.shape[-1] // 2:
+        if m == num.points:
             return SlidingLabels.build(curve0, labels0)
-        return SlidingLabels.build(curve_of(_upsample_positions(x0, m)),
-                                   _upsample_labels(labels0, m))
+        alpha = _parameter(m)
+        return SlidingLabels.build(curve_of(_positions_at(x0, alpha)), _labels_at(labels0, alpha))
 
     sliding = sliding_labels(n)
 
-    def refine() -> None:
-        """Double N: resample the state and the saved frames spectrally; the solver and
-        the step controller start afresh at the new resolution."""
+    def refine(t: float) -> None:
+        """Double N at time t: resample the state and the saved frames spectrally; the
+        solver and the step controller start afresh at the new resolution, and the drift
+        is measured afresh from here."""
         nonlocal n, physics, sliding
         n *= 2
-        state.history = [_upsample_positions(x, n) for x in state.history]
+        alpha = _parameter(n)
+        state.history = [_positions_at(x, alpha) for x in state.history]
         state.stretch = upsample_periodic(state.stretch, n)
-        state.labels = _upsample_labels(state.labels, n)
+        state.labels = _labels_at(state.labels, alpha)
         state.multiplier = upsample_periodic(state.multiplier, n)
         state.frozen = FrozenLU(k, 3 * n)
         state.area_prev, state.length_prev = area_and_length(state.history[0])
+        state.reference_area, state.reference_length = state.area_prev, state.length_prev
+        state.reference_time = t
         state.floor, state.stalls, state.rejected_error, state.probe = 0.0, 0, 0.0, 0.0
         frames.upsample(n)
         sliding = sliding_labels(n)
         physics = physics_for(state.labels, state.stretch)
 
+    def running() -> NDArray[np.bool_]:
+        """The vesicles still running, (K,)."""
+        return np.array([s == "complete" for s in state.status])
+
     def advance(h: float, first: bool) -> Array:
         nonlocal physics
         coef = SBDF1.coefficients() if first or scheme.order == 1 else (
             scheme.coefficients(h / state.h_prev))
-        active = np.array([s == "complete" for s in state.status])
+        active = running()
         if sliding is not None:  # the slid arclength Phi by the scheme's own BDF,
             # gamma0 Phi^(n+1) - Phi^ = h c, known before the solve: b and h at t^(n+1)
             phase = (coef.combine(coef.explicit, state.phase) + h * state.slide) / coef.gamma0
@@ -544,7 +554,7 @@ def _run(
     def attempt_error(h: float) -> tuple[float, bool, Array, Array]:
         """The step's error estimate (StepControl) and whether it failed, over the running
         vesicles, with the new area and length."""
-        live = np.array([s == "complete" for s in state.status])
+        live = running()
         x = state.history[0]
         area, length = area_and_length(x)
         assert state.area_prev is not None and state.length_prev is not None
@@ -560,10 +570,9 @@ def _run(
         the step controller keeps the time error within that, so the rest is spatial.
         Never in the first unit: the start-up relaxation of an initial shape that N does
         not resolve (the R_A 0.6 dumbbell) smooths that shape, it does not outgrow N."""
-        assert state.reference_area is not None and state.reference_length is not None
         if state.reference_time < 1.0:
             return False
-        live = np.array([s == "complete" for s in state.status])
+        live = running()
         drift = np.maximum(np.abs(area / state.reference_area - 1.0),
                            np.abs(length / state.reference_length - 1.0))
         return bool((live & (drift > 2.0 * control.tolerance)).any())
@@ -610,9 +619,7 @@ def _run(
                        state.rejected)
             state.smallest = np.inf
         if refining and n < allowed[-1] and outgrown(t, area, length):
-            refine()  # and measure the drift afresh, over the next strain unit
-            state.reference_area, state.reference_length = state.area_prev, state.length_prev
-            state.reference_time = t
+            refine(t)
         elif t >= state.reference_time + 1.0:  # a new strain unit
             state.reference_area, state.reference_length = area, length
             state.reference_time = t
@@ -634,19 +641,18 @@ def _run(
             progress(state.ticks / end)
     if progress is not None:
         progress(1.0)
-    extra = {
-        "time_step": xr.DataArray(np.array(frames.step_size), attrs={
-            "long_name": "smallest time step since the previous frame (0 at t = 0)",
-            "units": "1"}),
-        "steps": xr.DataArray(np.array(frames.steps, dtype=float), attrs={
-            "long_name": "time steps accepted since t = 0", "units": "1"}),
-        "rejected_steps": xr.DataArray(np.array(frames.rejected, dtype=float), attrs={
-            "long_name": "step attempts rejected by the error control since t = 0",
-            "units": "1"}),
-        "points": xr.DataArray(np.array(frames.points, dtype=float), attrs={
-            "long_name": "points N of the run at the frame (frames are saved at the last N)",
-            "units": "1"}),
+    series = {
+        "time_step": (frames.step_size,
+                      "smallest time step since the previous frame (0 at t = 0)"),
+        "steps": (frames.steps, "time steps accepted since t = 0"),
+        "rejected_steps": (frames.rejected,
+                           "step attempts rejected by the error control since t = 0"),
+        "points": (frames.points,
+                   "points N of the run at the frame (frames are saved at the last N)"),
     }
+    extra = {name: xr.DataArray(np.array(values, dtype=float),
+                                attrs={"long_name": long_name, "units": "1"})
+             for name, (values, long_name) in series.items()}
     return [trajectory(configs[i], frames.time, [p[i] for p in frames.positions],
                        [s[i] for s in frames.tension], [lab[i] for lab in frames.labels],
                        state.status[i], state.stopped[i], extra=extra)

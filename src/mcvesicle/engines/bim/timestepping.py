@@ -182,6 +182,6 @@ class StepControl:
         if not self.adaptive:
             return True
         limit = self.limit(floor)
+        calm_limit = limit if limit > self.tolerance else self.SAFETY * limit  # above a floor
         return (max(2.0**self.order, growth) * error <= self.SAFETY * limit
-                or (calm >= self.CALM and error <= self.SAFETY * limit)
-                or (limit > self.tolerance and calm >= self.CALM and error <= limit))
+                or (calm >= self.CALM and error <= calm_limit))
