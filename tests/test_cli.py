@@ -176,6 +176,37 @@ def test_simulate_bim_writes_a_trajectory(tmp_path: Path) -> None:
     assert ds.sizes["point"] == 32 and ds.sizes["time"] == 11
     assert abs(float(ds["reduced_area"][0]) - REDUCED_AREA) < 1e-9
     assert not (tmp_path / "bim.nc.ckpt").exists()  # removed once the trajectory is written
+    # --quiet drops the progress bar, not the summary line
+    assert result.stderr.splitlines()[-1].startswith(f"{out}: complete, 11 frames, ")
+
+
+def test_resume_from_a_damaged_checkpoint_starts_afresh(tmp_path: Path) -> None:
+    """A checkpoint cut in half: one line, a fresh start, the uninterrupted run's result; a
+    checkpoint of another engine: exit 2 naming the file."""
+    from mcvesicle.simulate import run
+
+    text = BIM_TOML.replace("t_end = 1.0", "t_end = 0.2") + "points = 32\ncheckpoint_every = 5\n"
+    config = write(tmp_path / "bim.toml", text)
+    out, ckpt = tmp_path / "cut.nc", tmp_path / "cut.nc.ckpt"
+    run(load_config(config), checkpoint=ckpt)  # leaves its last checkpoint behind
+    data = ckpt.read_bytes()
+    ckpt.write_bytes(data[: len(data) // 2])
+    resumed = runner.invoke(app, ["simulate", str(config), "--out", str(out), "--resume"])
+    assert resumed.exit_code == 0, resumed.stderr
+    lines = resumed.stderr.splitlines()
+    assert len(lines) == 2 and "Traceback" not in resumed.stderr
+    assert lines[0].startswith(f"checkpoint {ckpt} is damaged (")
+    assert lines[0].endswith("): starting from t = 0")
+    straight = tmp_path / "straight.nc"
+    assert runner.invoke(app, ["simulate", str(config), "--out", str(straight)]).exit_code == 0
+    a, b = read_trajectory(out), read_trajectory(straight)
+    for name in ("x", "y", "tension", "inclination_angle"):
+        assert np.array_equal(a[name].values, b[name].values, equal_nan=True)
+    with open(ckpt, "wb") as fh:  # a readable file, but not this engine's
+        np.savez(fh, u=np.zeros((2, 2)))
+    foreign = runner.invoke(app, ["simulate", str(config), "--out", str(out), "--resume"])
+    assert_user_error(foreign.exit_code, foreign.stdout, foreign.stderr, str(ckpt),
+                      "not a boundary-integral run's")
 
 
 def test_simulate_says_when_n_was_refined(tmp_path: Path) -> None:
@@ -242,6 +273,29 @@ def test_plot_writes_png(trajectory: Path, tmp_path: Path, kind: str) -> None:
     assert data[:8] == PNG_SIGNATURE
     assert len(data) > 1000  # more than an empty header
     assert result.stderr.strip() == str(out)
+
+
+def test_a_failed_run_is_marked_in_its_figures(trajectory: Path) -> None:
+    from mcvesicle.plots import plot_deformation, plot_inclination, plot_snapshots
+
+    ds = read_trajectory(trajectory)
+    ds.attrs["status"] = "failed: area error 0.02 exceeds numerics.area_tol at t = 1.005"
+    for plot in (plot_inclination, plot_deformation):
+        ax = plot([ds], ["run"]).axes[0]
+        assert [t.get_text() for t in ax.get_legend().get_texts()] == ["run (failed at t = 1)"]
+        cross = [line for line in ax.get_lines() if line.get_marker() == "x"]
+        assert len(cross) == 1 and cross[0].get_xdata()[0] == ds["time"].values[-1]
+    title = plot_snapshots(ds, [0.0, 1.0])._suptitle
+    assert title is not None and title.get_text() == "(run failed at t = 1)"
+    ds.attrs["status"] = "complete"
+    assert [t.get_text() for t in plot_inclination([ds], ["run"]).axes[0].get_legend(
+        ).get_texts()] == ["run"]
+
+
+def test_help_shows_table_names(tmp_path: Path) -> None:
+    result = runner.invoke(app, ["config", "expand", "--help"])
+    assert result.exit_code == 0 and "with a [paper] table expanded" in " ".join(
+        result.stdout.split())
 
 
 def test_plot_user_errors(trajectory: Path, tmp_path: Path) -> None:

@@ -14,6 +14,8 @@ from mcvesicle import parameters as par
 from mcvesicle.config import Config, load_config, parse_config
 from mcvesicle.errors import ConfigError
 
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
 BASE: dict[str, Any] = {
     "engine": "theory",
     "physics": {"reduced_area": 0.99, "viscosity_ratio": 1.0, "capillary": 0.01},
@@ -93,6 +95,15 @@ BAD: dict[str, tuple[dict[str, Any], str, str]] = {
     "unknown_top_level_key": (with_("solver", "fast"), "solver", "unknown key"),
     "unknown_nested_key": (with_("physics.shear_rate", 1.0), "physics.shear_rate", "unknown key"),
     "unknown_key_in_paper": (with_("paper.Ca", 0.1, PAPER), "paper.Ca", "unknown key"),
+    "misspelt_required_key": (
+        {"physics": {"reduced_aera": 0.9, "capillary": 1.0}},
+        "physics.reduced_aera",
+        "unknown key (did you mean reduced_area?)",
+    ),
+    "misspelt_optional_key": (with_("numerics.tt_end", 1.0), "numerics.tt_end",
+                              "did you mean t_end?"),
+    "misspelt_paper_key": (with_("paper.lamda", 2.0, PAPER), "paper.lamda",
+                           "did you mean lambda?"),
     "missing_physics": (without("physics"), "physics", "required field is missing"),
     "missing_capillary": (
         {"physics": {"reduced_area": 0.9}},
@@ -356,6 +367,20 @@ def test_replace_with_dotted_keys() -> None:
     assert new.replace({"physics.viscosity_ratio": 1.0}) == config.replace(
         {"numerics.points": 128, "initial.inclination": 0.1}
     )
+
+
+def test_replace_paper_keys_of_a_paper_file() -> None:
+    config = load_config(EXAMPLES / "fig3a_swinging.toml")  # gives [paper] only
+    new = config.replace({"paper.kappa_bar_over_C": 1.2, "numerics.t_end": 1.0})
+    # bending amplitude eps * kappa_bar = 0.01 * 1.2 (C = 1); the rest as expanded before
+    assert new.membrane.bending[0].amplitude == pytest.approx(0.012, rel=1e-12)
+    assert new.physics == config.physics
+    assert new.numerics.t_end == 1.0
+    assert new.replace({"paper.kappa_bar_over_C": 0.8, "numerics.t_end": config.numerics.t_end}
+                       ) == config
+    with pytest.raises(ConfigError) as info:
+        parse_config(BASE).replace({"paper.M": 4})
+    assert_one_line(info.value, "paper.M", "no [paper] table")
 
 
 def test_replace_validates() -> None:

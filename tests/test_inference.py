@@ -75,6 +75,17 @@ def test_bad_data_is_refused_with_a_reason(change, message):
         observation(tau, angle)
 
 
+@pytest.mark.parametrize("digits", [3, 6, 16])
+def test_a_series_of_one_period_is_accepted_as_written(digits):
+    """[0, 2 pi] with times rounded as a CSV may hold them is one period; a period short
+    by more than half a sample is refused."""
+    tau = np.round(np.linspace(0.0, 2 * np.pi, 201), digits)
+    observation(tau, 0.7 + 0.1 * np.sin(tau))
+    short = tau[:-1]  # one sample (pi/100) short of the period
+    with pytest.raises(DataError, match=r"covers 6\.25\d+ strain units; at least 2 pi = 6\.2832"):
+        observation(short, 0.7 + 0.1 * np.sin(short))
+
+
 def test_noise_level_is_estimated_from_the_data():
     tau, angle = _series(2000)
     rng = np.random.default_rng(3)

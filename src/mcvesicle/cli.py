@@ -23,9 +23,11 @@ app = typer.Typer(
     add_completion=False,
     no_args_is_help=True,
     pretty_exceptions_enable=False,
+    rich_markup_mode=None,  # help text is plain: "[paper]" is a table name, not markup
     help="Two-dimensional multicomponent vesicles in viscous flow.",
 )
-config_app = typer.Typer(no_args_is_help=True, help="Inspect configurations.")
+config_app = typer.Typer(no_args_is_help=True, rich_markup_mode=None,
+                         help="Inspect configurations.")
 app.add_typer(config_app, name="config")
 
 
@@ -65,7 +67,8 @@ def _check_out(out: Path, suffix: str) -> None:
 
 
 OutNc = Annotated[Path, typer.Option("--out", "-o", help="Trajectory file to write (.nc).")]
-Quiet = Annotated[bool, typer.Option("--quiet", "-q", help="No progress bar.")]
+Quiet = Annotated[bool, typer.Option("--quiet", "-q",
+                                     help="No progress bar or notes; the summary line stays.")]
 
 
 def _simulate(
@@ -92,17 +95,17 @@ def _simulate(
             typer.echo(f"no checkpoint {checkpoint}: starting from t = 0", err=True)
         out.parent.mkdir(parents=True, exist_ok=True)
         with _progress(f"{config.engine} {config_path.name}", quiet) as progress:
-            ds = run(config, progress=progress, checkpoint=checkpoint, resume=resume)
+            ds = run(config, progress=progress, checkpoint=checkpoint, resume=resume,
+                     notify=lambda line: typer.echo(line, err=True))
         write_trajectory(ds, out)
         checkpoint.unlink(missing_ok=True)
     status = ds.attrs["status"]
-    if not quiet:
-        refined = ""
-        if "points" in ds and ds["points"].values[0] != ds["points"].values[-1]:
-            refined = (f", N refined {ds['points'].values[0]:.0f} -> "
-                       f"{ds['points'].values[-1]:.0f}")
-        typer.echo(f"{out}: {status}, {ds.sizes['time']} frames{refined}, "
-                   f"{time.perf_counter() - start:.2f} s", err=True)
+    refined = ""
+    if "points" in ds and ds["points"].values[0] != ds["points"].values[-1]:
+        refined = (f", N refined {ds['points'].values[0]:.0f} -> "
+                   f"{ds['points'].values[-1]:.0f}")
+    typer.echo(f"{out}: {status}, {ds.sizes['time']} frames{refined}, "
+               f"{time.perf_counter() - start:.2f} s", err=True)
     if status != "complete":
         raise typer.Exit(1)
 

@@ -20,6 +20,7 @@ Example::
 
 from __future__ import annotations
 
+import difflib
 import math
 import tomllib
 from pathlib import Path
@@ -32,7 +33,9 @@ from pydantic import (
     BeforeValidator,
     ConfigDict,
     Field,
+    PrivateAttr,
     ValidationError,
+    ValidatorFunctionWrapHandler,
     field_validator,
     model_validator,
 )
@@ -319,22 +322,36 @@ class Config(BaseModel):
     numerics: Numerics = Numerics()
     levelset: LevelSet = LevelSet()
     output: Output = Output()
+    # the [paper] table this configuration was expanded from, if any (for replace())
+    _paper: dict[str, Any] | None = PrivateAttr(default=None)
 
-    @model_validator(mode="before")
+    def __eq__(self, other: object) -> bool:
+        # equal when the runs are: the [paper] table a configuration came from is not compared
+        if not isinstance(other, Config):
+            return NotImplemented
+        return self.__dict__ == other.__dict__
+
+    def __hash__(self) -> int:
+        return hash(self.to_toml())
+
+    @model_validator(mode="wrap")
     @classmethod
-    def _expand_paper(cls, data: Any) -> Any:
+    def _expand_paper(cls, data: Any, handler: ValidatorFunctionWrapHandler) -> Config:
         if not isinstance(data, dict) or "paper" not in data:
-            return data
+            return handler(data)  # type: ignore[no-any-return]
         data = dict(data)
         clash = [k for k in ("physics", "membrane") if k in data]
         if clash:
             raise ValueError(f"give either [paper] or [{clash[0]}], not both")
+        table = data.pop("paper")
         try:
-            paper = Paper.model_validate(data.pop("paper"))
+            paper = Paper.model_validate(table)
         except ValidationError as err:  # locate the error inside the [paper] table
             raise ValueError(_format_error(err, ("paper",))) from None
         data.update(paper.canonical())
-        return data
+        config: Config = handler(data)
+        config._paper = dict(table)
+        return config
 
     @model_validator(mode="after")
     def _initial_kind(self) -> Config:
@@ -432,10 +449,25 @@ class Config(BaseModel):
         return tomli_w.dumps(self.model_dump(mode="json", exclude_none=True))
 
     def replace(self, updates: dict[str, Any]) -> Config:
-        """A copy with dotted keys replaced, e.g. {"physics.viscosity_ratio": 2.0}."""
+        """A copy with dotted keys replaced, e.g. {"physics.viscosity_ratio": 2.0}.
+
+        ``paper.*`` keys replace entries of the ``[paper]`` table the configuration was
+        read from, which is then expanded again:
+
+        >>> base = parse_config({"paper": {"eps": 0.01, "C": 1.0, "kappa_bar_over_C": 0.8}})
+        >>> base.replace({"paper.kappa_bar_over_C": 1.2}).membrane.bending[0].amplitude
+        0.012
+        """
         data = self.model_dump(mode="json", exclude_none=True)
         if "kind" not in self.initial.model_fields_set:  # chosen by reduced_area: choose again
             del data["initial"]["kind"]
+        if any(key.split(".", 1)[0] == "paper" for key in updates):
+            if self._paper is None:
+                first = next(key for key in updates if key.split(".", 1)[0] == "paper")
+                raise ConfigError(first, "this configuration has no [paper] table; replace "
+                                  "physics.* and membrane.* keys instead")
+            del data["physics"], data["membrane"]  # what the [paper] table expands to
+            data["paper"] = dict(self._paper)
         for dotted, value in updates.items():
             node = data
             *head, last = dotted.split(".")
@@ -445,12 +477,35 @@ class Config(BaseModel):
         return parse_config(data)
 
 
+def _keys(model: str, loc: tuple[int | str, ...]) -> list[str]:
+    """The keys of the table at loc inside the model named ``model`` (Config or Paper)."""
+    node: Any = {"Config": Config, "Paper": Paper}.get(model)
+    for key in loc:
+        field = node.model_fields.get(key) if node is not None else None
+        node = field.annotation if field is not None else None
+        if not (isinstance(node, type) and issubclass(node, BaseModel)):
+            return []
+    return [f.alias or name for name, f in node.model_fields.items()] if node else []
+
+
 def _format_error(err: ValidationError, prefix: tuple[str, ...] = ()) -> str:
-    first = err.errors()[0]
+    """One line for the first error, an unknown key before anything else: a misspelt
+    required key is then named, with the key it may stand for, not reported missing."""
+    errors = err.errors()
+    unknown = [e for e in errors if e["type"] == "extra_forbidden"]
+    first = unknown[0] if unknown else errors[0]
     loc = ".".join(str(p) for p in (*prefix, *first["loc"]))
     msg = first["msg"].removeprefix("Value error, ")
     if first["type"] == "extra_forbidden":
         msg = "unknown key"
+        parent = first["loc"][:-1]
+        missing = [str(e["loc"][-1]) for e in errors
+                   if e["type"] == "missing" and e["loc"][:-1] == parent]
+        close = (difflib.get_close_matches(str(first["loc"][-1]), missing, n=1)
+                 or difflib.get_close_matches(str(first["loc"][-1]),
+                                              _keys(err.title, parent), n=1))
+        if close:
+            msg = f"unknown key (did you mean {close[0]}?)"
     elif first["type"] == "missing":
         msg = "required field is missing"
     got = first.get("input")

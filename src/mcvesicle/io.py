@@ -14,6 +14,7 @@ import importlib.metadata
 import os
 import tomllib
 import uuid
+import zipfile
 from collections.abc import Callable, Mapping
 from datetime import UTC, datetime
 from pathlib import Path
@@ -31,8 +32,10 @@ __all__ = [
     "REQUIRED_VARIABLES",
     "SCALAR_VARIABLES",
     "VARIABLE_ATTRS",
+    "CheckpointError",
     "TrajectoryError",
     "is_complete",
+    "load_arrays",
     "make_trajectory",
     "read_trajectory",
     "save_arrays_atomically",
@@ -96,6 +99,10 @@ VARIABLE_ATTRS: dict[str, dict[str, str]] = {
 
 class TrajectoryError(McvesicleError, ValueError):
     """A trajectory file is missing, unreadable, truncated or lacks required content."""
+
+
+class CheckpointError(McvesicleError, ValueError):
+    """A checkpoint that cannot be read (damaged, truncated) or belongs to another run."""
 
 
 def _package_version() -> str:
@@ -270,6 +277,16 @@ def save_arrays_atomically(path: str | os.PathLike[str], **arrays: Any) -> Path:
             np.savez(fh, **arrays)
 
     return _write_atomically(path, write, ".tmp")
+
+
+def load_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
+    """Every array of a file :func:`save_arrays_atomically` wrote, read in full;
+    :class:`CheckpointError` (one line naming the file) if it cannot be read whole."""
+    try:
+        with np.load(path, allow_pickle=False) as data:
+            return {name: data[name] for name in data.files}
+    except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
+        raise CheckpointError(f"checkpoint {path} is damaged ({_one_line(err)})") from None
 
 
 def _write_atomically(path: str | os.PathLike[str], write: Callable[[Path], object],

@@ -74,9 +74,11 @@ def observation(
         row = int(np.flatnonzero(steps <= 0)[0]) + 2
         raise DataError(f"{source}: time must increase strictly (row {row} does not)")
     span = float(time[-1] - time[0])
-    if span < MIN_SPAN:
-        raise DataError(f"{source}: the series covers {span:.3g} strain units; at least "
-                        f"2 pi = {MIN_SPAN:.3g} (one period of the material) is needed"
+    # one period of the material to within half a sample: a series written as [0, 2 pi]
+    # with rounded times is one period, not less
+    if span + 0.5 * float(np.median(steps)) < MIN_SPAN:
+        raise DataError(f"{source}: the series covers {span:.4f} strain units; at least "
+                        f"2 pi = {MIN_SPAN:.4f} (one period of the material) is needed"
                         + ("" if time_unit == "seconds" else
                            " (is the time in seconds? then give --shear-rate)"))
     _check_radians(angle, source)

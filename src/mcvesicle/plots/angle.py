@@ -3,13 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 import xarray as xr
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 
-from .style import plt
+from .style import failure, plt
 
 
 def _axes(ax: Axes | None) -> tuple[Figure, Axes]:
@@ -27,18 +28,35 @@ def plot_inclination(
     in_pi: bool = True,
     styles: Sequence[str] | None = None,
 ) -> Figure:
-    """Inclination angle phi(t) of each trajectory (continuous, unwrapped), t in strain units."""
+    """Inclination angle phi(t) of each trajectory (continuous, unwrapped), t in strain units.
+    A failed run ends in a cross, and its legend entry says when it failed."""
     fig, ax = _axes(ax)
-    labels = labels or [ds.attrs.get("engine", "") for ds in trajectories]
+    labels = _labels(trajectories, labels)
     for i, (ds, label) in enumerate(zip(trajectories, labels, strict=True)):
         phi = ds["inclination_angle"].values / (np.pi if in_pi else 1.0)
         style = styles[i] if styles else "-"
-        ax.plot(ds["time"].values, phi, style, label=label, lw=1.4, ms=3)
+        line, = ax.plot(ds["time"].values, phi, style, label=label, lw=1.4, ms=3)
+        _mark_failure(ax, ds, phi, line.get_color())
     ax.set_xlabel(r"strain $\dot\gamma t = \tau$")
     ax.set_ylabel(r"inclination angle $\phi/\pi$" if in_pi else r"inclination angle $\phi$ (rad)")
     if any(labels):
         ax.legend(loc="best")
     return fig
+
+
+def _labels(trajectories: Sequence[xr.Dataset], labels: Sequence[str] | None) -> list[str]:
+    """The legend entries: the labels given (or the engines), a failed run's with when."""
+    labels = labels or [ds.attrs.get("engine", "") for ds in trajectories]
+    out = []
+    for ds, label in zip(trajectories, labels, strict=True):
+        note = failure(ds)
+        out.append(label if note is None else f"{label} ({note})".lstrip())
+    return out
+
+
+def _mark_failure(ax: Axes, ds: xr.Dataset, values: np.ndarray, colour: Any) -> None:
+    if failure(ds) is not None:
+        ax.plot(ds["time"].values[-1], values[-1], "x", color=colour, ms=9, mew=2)
 
 
 def plot_deformation(
@@ -47,11 +65,13 @@ def plot_deformation(
     *,
     ax: Axes | None = None,
 ) -> Figure:
-    """Taylor deformation D(t) of each trajectory."""
+    """Taylor deformation D(t) of each trajectory; a failed run ends in a cross."""
     fig, ax = _axes(ax)
-    labels = labels or [ds.attrs.get("engine", "") for ds in trajectories]
+    labels = _labels(trajectories, labels)
     for ds, label in zip(trajectories, labels, strict=True):
-        ax.plot(ds["time"].values, ds["deformation"].values, label=label, lw=1.4)
+        d = ds["deformation"].values
+        line, = ax.plot(ds["time"].values, d, label=label, lw=1.4)
+        _mark_failure(ax, ds, d, line.get_color())
     ax.set_xlabel(r"strain $\dot\gamma t$")
     ax.set_ylabel("Taylor deformation $D$")
     if any(labels):

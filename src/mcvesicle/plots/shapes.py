@@ -9,7 +9,7 @@ import xarray as xr
 from matplotlib.collections import LineCollection
 from matplotlib.figure import Figure
 
-from .style import plt
+from .style import failure, plt
 
 
 def _softest_pair(bending: np.ndarray) -> tuple[int, int]:
@@ -31,7 +31,8 @@ def plot_snapshots(
     """Shapes at the given strains, coloured by B/<B>, with a line joining the softest points.
 
     ``magnify`` scales the deviation from the circle (nearly circular shapes are otherwise
-    indistinguishable by eye); the caption states it when it is not 1.
+    indistinguishable by eye); the caption states it when it is not 1, and when the run
+    failed.
     """
     fig, axes = plt.subplots(1, len(times), figsize=(1.6 * len(times), 2.0), squeeze=False)
     bmin, bmax = float(ds["bending"].min()), float(ds["bending"].max())
@@ -60,7 +61,10 @@ def plot_snapshots(
         ax.set_title(rf"$\tau$ = {ds['time'].values[k]:.2f}", fontsize=8)
     cbar = fig.colorbar(lc, ax=list(axes[0]), shrink=0.8, pad=0.02)
     cbar.set_label(r"$B/\langle B\rangle$")
-    if title or magnify != 1.0:
-        note = f" (deviation from the circle magnified x{magnify:g})" if magnify != 1.0 else ""
-        fig.suptitle((title or "") + note, fontsize=9, y=1.04)
+    notes = [f"deviation from the circle magnified x{magnify:g}"] if magnify != 1.0 else []
+    if failure(ds) is not None:
+        notes.append(f"run {failure(ds)}")
+    if title or notes:
+        note = f" ({'; '.join(notes)})" if notes else ""
+        fig.suptitle(((title or "") + note).lstrip(), fontsize=9, y=1.04)
     return fig

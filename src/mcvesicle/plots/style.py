@@ -7,6 +7,7 @@ import matplotlib
 matplotlib.use("Agg")
 
 import matplotlib.pyplot as plt
+import xarray as xr
 
 plt.rcParams.update(
     {
@@ -20,4 +21,12 @@ plt.rcParams.update(
     }
 )
 
-__all__ = ["plt"]
+__all__ = ["failure", "plt"]
+
+
+def failure(ds: xr.Dataset) -> str | None:
+    """"failed at t = T" for a failed run (T its last saved time), None for a complete one:
+    every figure of a trajectory says so where the curve ends."""
+    if str(ds.attrs.get("status", "complete")) == "complete":
+        return None
+    return f"failed at t = {float(ds['time'].values[-1]):.4g}"

@@ -37,7 +37,7 @@ from ...geometry import (
     upsample_periodic,
 )
 from ...initial import initial_points
-from ...io import make_trajectory, save_arrays_atomically
+from ...io import CheckpointError, load_arrays, make_trajectory, save_arrays_atomically
 from .krylov import FrozenLU
 from .solver import (
     LinearSolver,
@@ -178,53 +178,55 @@ class _State:
     @classmethod
     def load(cls, path: Path, k: int, points: Sequence[int]) -> _State:
         """The state saved at ``path``, for K vesicles at one of the point counts allowed."""
-        with np.load(path) as data:
-            shape = data["history0"].shape
-            if shape[0] != k or shape[1] // 2 not in points or shape[1] % 2:
-                raise ValueError(f"checkpoint {path} does not match this configuration")
-            frames = _Frames(list(data["time"]), list(data["positions"]),
-                             list(data["tension"]), list(data["frame_labels"]),
-                             [float(h) for h in data["step_size"]],
-                             [int(v) for v in data["frame_steps"]],
-                             [int(v) for v in data["frame_rejected"]],
-                             [int(v) for v in data["frame_points"]])
-            level, ticks, stalls, chain, calm, rejected = (int(v) for v in data["control"])
-            rejected_error, floor, smallest, probe, growth = (
-                float(v) for v in data["control_errors"])
-            frozen = FrozenLU(k, 3 * (shape[1] // 2))
-            frozen.restore({name[7:]: data[name] for name in data.files
-                            if name.startswith("frozen_")})
-            return cls(
-                history=[data["history0"].copy(), data["history1"].copy()],
-                labels=data["labels"].copy(),
-                stretch=data["stretch"].copy(),
-                status=[str(s) for s in data["status"]],
-                stopped=[int(s) for s in data["stopped"]],
-                frozen=frozen,
-                multiplier=data["multiplier"].copy(),
-                solved=data["solved"].copy(),
-                phase=[data["phase0"].copy(), data["phase1"].copy()],
-                slide=data["slide"].copy(),
-                level=level,
-                ticks=ticks,
-                area_prev=data["area_prev"].copy(),
-                length_prev=data["length_prev"].copy(),
-                rejected_error=rejected_error,
-                floor=floor,
-                smallest=smallest,
-                probe=probe,
-                growth=growth,
-                stalls=stalls,
-                chain=chain,
-                calm=calm,
-                h_prev=float(data["h_prev"]),
-                step=int(data["step"]),
-                rejected=rejected,
-                reference_area=data["reference"][0].copy(),
-                reference_length=data["reference"][1].copy(),
-                reference_time=float(data["reference_time"]),
-                frames=frames,
-            )
+        data = load_arrays(path)
+        if "history0" not in data:
+            raise CheckpointError(f"checkpoint {path} is not a boundary-integral run's")
+        shape = data["history0"].shape
+        if shape[0] != k or shape[1] // 2 not in points or shape[1] % 2:
+            raise CheckpointError(f"checkpoint {path} does not match this configuration")
+        frames = _Frames(list(data["time"]), list(data["positions"]),
+                         list(data["tension"]), list(data["frame_labels"]),
+                         [float(h) for h in data["step_size"]],
+                         [int(v) for v in data["frame_steps"]],
+                         [int(v) for v in data["frame_rejected"]],
+                         [int(v) for v in data["frame_points"]])
+        level, ticks, stalls, chain, calm, rejected = (int(v) for v in data["control"])
+        rejected_error, floor, smallest, probe, growth = (
+            float(v) for v in data["control_errors"])
+        frozen = FrozenLU(k, 3 * (shape[1] // 2))
+        frozen.restore({name[7:]: data[name] for name in data
+                        if name.startswith("frozen_")})
+        return cls(
+            history=[data["history0"].copy(), data["history1"].copy()],
+            labels=data["labels"].copy(),
+            stretch=data["stretch"].copy(),
+            status=[str(s) for s in data["status"]],
+            stopped=[int(s) for s in data["stopped"]],
+            frozen=frozen,
+            multiplier=data["multiplier"].copy(),
+            solved=data["solved"].copy(),
+            phase=[data["phase0"].copy(), data["phase1"].copy()],
+            slide=data["slide"].copy(),
+            level=level,
+            ticks=ticks,
+            area_prev=data["area_prev"].copy(),
+            length_prev=data["length_prev"].copy(),
+            rejected_error=rejected_error,
+            floor=floor,
+            smallest=smallest,
+            probe=probe,
+            growth=growth,
+            stalls=stalls,
+            chain=chain,
+            calm=calm,
+            h_prev=float(data["h_prev"]),
+            step=int(data["step"]),
+            rejected=rejected,
+            reference_area=data["reference"][0].copy(),
+            reference_length=data["reference"][1].copy(),
+            reference_time=float(data["reference_time"]),
+            frames=frames,
+        )
 
 
 @dataclass(frozen=True)

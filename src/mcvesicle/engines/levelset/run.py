@@ -52,7 +52,7 @@ from ...config import Config
 from ...errors import DegenerateShapeError
 from ...geometry import Curve, interpolate_periodic, resample_equal_arclength
 from ...initial import initial_points
-from ...io import save_arrays_atomically
+from ...io import CheckpointError, load_arrays, save_arrays_atomically
 from ..bim.run import material_fields, trajectory
 from .contour import zero_contour
 from .coupling import coupled_step
@@ -119,25 +119,27 @@ class _State:
 
     @classmethod
     def load(cls, path: Path, grid: Grid, n: int) -> _State:
-        with np.load(path) as d:
-            if d["u"].shape != (grid.ny, grid.nx) or d["multiplier"].shape != (n,):
-                raise ValueError(f"checkpoint {path} does not match this configuration")
-            jets = {name: Jet(*(d[f"jet_{name}_{part}"].copy()
-                                for part in ("phi", "phi_x", "phi_y", "phi_xy")))
-                    for name in _JETS}
-            frames = _Frames(*(list(d[f"frames_{name}"]) for name in (
-                "time", "positions", "tension", "labels", "correction", "field_time", "phi",
-                "u", "v")))
-            frames.time = [float(t) for t in frames.time]
-            frames.correction = [float(c) for c in frames.correction]
-            frames.field_time = [float(t) for t in frames.field_time]
-            flow = FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy(), d["p_force"].copy())
-            drift, previous = (
-                (FlowState(d[f"{name}_u"].copy(), d[f"{name}_v"].copy(), flow.p)
-                 for name in ("drift", "previous")) if "previous_u" in d else (None, None))
-            return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(), drift,
-                       previous, int(d["shift"]) if "shift" in d else 0, int(d["step"]),
-                       str(d["status"]), float(d["correction"]), frames)
+        d = load_arrays(path)
+        if "u" not in d:
+            raise CheckpointError(f"checkpoint {path} is not a level-set run's")
+        if d["u"].shape != (grid.ny, grid.nx) or d["multiplier"].shape != (n,):
+            raise CheckpointError(f"checkpoint {path} does not match this configuration")
+        jets = {name: Jet(*(d[f"jet_{name}_{part}"].copy()
+                            for part in ("phi", "phi_x", "phi_y", "phi_xy")))
+                for name in _JETS}
+        frames = _Frames(*(list(d[f"frames_{name}"]) for name in (
+            "time", "positions", "tension", "labels", "correction", "field_time", "phi",
+            "u", "v")))
+        frames.time = [float(t) for t in frames.time]
+        frames.correction = [float(c) for c in frames.correction]
+        frames.field_time = [float(t) for t in frames.field_time]
+        flow = FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy(), d["p_force"].copy())
+        drift, previous = (
+            (FlowState(d[f"{name}_u"].copy(), d[f"{name}_v"].copy(), flow.p)
+             for name in ("drift", "previous")) if "previous_u" in d else (None, None))
+        return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(), drift,
+                   previous, int(d["shift"]) if "shift" in d else 0, int(d["step"]),
+                   str(d["status"]), float(d["correction"]), frames)
 
     def recentre(self, nodes: NodeGrid) -> None:
         """Roll every grid field by whole cells in x so that the vesicle's centroid is
