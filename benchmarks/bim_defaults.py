@@ -77,6 +77,7 @@ def one(case: tuple[float, float, float, str], numerics: dict[str, float] | None
             "smallest_step": float(np.min(ds["time_step"].values[1:])),
             "steps": int(ds["steps"].values[-1]), "rejected": int(ds["rejected_steps"].values[-1]),
             "points": int(ds["points"].values[-1]),
+            "unresolved_from": ds.attrs.get("unresolved_from"),
             "refined_at": ds["time"].values[1:][np.diff(ds["points"].values) > 0].tolist(),
             "times": ds["time"].values.tolist(), "angles": ds["inclination_angle"].values.tolist(),
             "seconds": time.perf_counter() - start}

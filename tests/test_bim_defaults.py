@@ -9,11 +9,11 @@ from scipy.integrate import quad
 from scipy.optimize import brentq
 
 from mcvesicle.config import parse_config
-from mcvesicle.engines.bim.run import SlidingLabels, run_bim
+from mcvesicle.engines.bim.run import SlidingLabels, _spectrum_turns_up, run_bim
 from mcvesicle.engines.bim.timestepping import FINEST, StepControl
 from mcvesicle.engines.theory import regime_warning, run_theory
 from mcvesicle.errors import ConfigError
-from mcvesicle.geometry import Curve, interpolate_periodic
+from mcvesicle.geometry import Curve, interpolate_periodic, resample_equal_arclength
 from mcvesicle.initial import ellipse_aspect, initial_modes, initial_points
 from mcvesicle.membrane import bending_energy
 
@@ -153,10 +153,12 @@ def test_dumbbell_relaxes_at_rest_to_the_ellipse_s_equilibrium():
     resolve: its first steps smooth the waist, at an area drift rate (~7 per unit time) that
     halving the step does not lower. The controller accepts that transient without letting
     it loosen the steps after it (a floor kept for ~100 steps lost 7.7e-5 of the area).
+    After the first unit its spectrum still turns up at N 64, and the run refines to 128.
     At rest the bending energy never increases and settles at the equilibrium an ellipse
-    of the same reduced area relaxes to: the two energies differ by 1.9e-5 at N 64 (the
-    dumbbell's spatial error; 9e-7 at N 128)."""
-    energies = {}
+    of the same reduced area relaxes to, from six times the ellipse's start (71.7 against
+    11.8, measured at N 128): the two final energies differ by 2.1e-5, the ellipse's
+    spatial error at N 64."""
+    energies, points = {}, {}
     for kind in ("modes", "ellipse"):
         ds = run_bim(bim({"reduced_area": 0.6, "capillary": 1.0, "flow": "none"},
                          {"t_end": 5.0}, initial={"kind": kind}))
@@ -167,7 +169,9 @@ def test_dumbbell_relaxes_at_rest_to_the_ellipse_s_equilibrium():
         assert np.max(np.diff(energy)) <= 1e-10 * energy[0]
         assert abs(energy[-1] - energy[-11]) < 1e-8 * energy[-1]  # over the last unit time
         energies[kind] = (energy[0], energy[-1])
-    assert energies["modes"][1] < 0.1 * energies["modes"][0]  # from 81: the waist is gone
+        points[kind] = int(ds["points"].values[-1])
+    assert points == {"modes": 128, "ellipse": 64}
+    assert energies["modes"][0] > 6 * energies["ellipse"][0]  # far from equilibrium
     assert abs(energies["modes"][1] / energies["ellipse"][1] - 1.0) < 3e-5
 
 
@@ -236,6 +240,29 @@ def _refining(numerics=None):
                initial={"kind": "ellipse"}, membrane={"bending": [{"mode": 3, "amplitude": 0.2}]})
 
 
+def test_the_spectrum_turning_up_at_its_end_marks_an_unresolved_membrane():
+    """An R_A 0.5 ellipse at N 64, equispaced in arclength, has a slowly decaying spectrum
+    (its largest coefficient with 28 <= |k| < 32 is 3.3e-4 of the radius, with 24 <= |k| <
+    28 5.3e-4): resolved. Wrinkles z + 1e-3 exp(-29 i alpha) (a negative wavenumber: both
+    halves of the spectrum count) make the top band the larger: unresolved; the same
+    wrinkles 1e-8 high change nothing,
+    and a circle, whose spectrum beyond |k| = 1 is round-off (flat), is resolved: below
+    the floor (the tolerance 1e-7 of the radius) the tail costs nothing."""
+    config = parse_config({"engine": "bim", "physics": {"reduced_area": 0.5, "capillary": 1.0}})
+    x, y, _ = initial_points(config, 64)
+    curve = Curve.from_points(x, y)
+    even = resample_equal_arclength(curve)
+    xs = np.concatenate([interpolate_periodic(x, even), interpolate_periodic(y, even)])[None]
+    alpha = 2 * np.pi * np.arange(64) / 64
+    wrinkles = np.concatenate([np.cos(29 * alpha), -np.sin(29 * alpha)])[None, :]
+    length = np.array([curve.length])
+    circle = np.concatenate([np.cos(alpha), np.sin(alpha)])[None, :]
+    cases = {"ellipse": (xs, False), "wrinkled": (xs + 1e-3 * wrinkles, True),
+             "slightly": (xs + 1e-8 * wrinkles, False), "circle": (circle, False)}
+    for name, (positions, unresolved) in cases.items():
+        assert bool(_spectrum_turns_up(positions, length, 1e-7)[0]) == unresolved, name
+
+
 def test_a_membrane_that_outgrows_its_points_is_refined():
     """N 16 drifts by 1.3e-5 over t = 3 (kept at 16); with refinement allowed N doubles after
     the first strain unit, to 64, and from there the drift per strain unit is that of a run
@@ -249,8 +276,12 @@ def test_a_membrane_that_outgrows_its_points_is_refined():
     assert refined.attrs["status"] == "complete" and refined.sizes["point"] == 64
     assert points[0] == 16 and points[-1] == 64 and np.all(np.diff(points) >= 0)
     assert np.all(kept["points"].values == 16) and kept.sizes["point"] == 16
+    # the run held at max_points says when it outgrew N; the refined one does not
+    assert "unresolved_from" not in refined.attrs
     after = int(np.argmax(points == 64))
     t = refined["time"].values
+    assert 1.0 <= kept.attrs["unresolved_from"] <= t[after]
+    assert "numerics.max_points" in kept.attrs["unresolved"]
     for name in ("area", "length"):
         v = refined[name].values[after:]
         assert np.max(np.abs(v / v[0] - 1.0)) <= 2 * 1e-7 * (t[-1] - t[after])

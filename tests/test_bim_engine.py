@@ -290,11 +290,14 @@ def test_poiseuille_flow_translates_along_the_channel():
 
 def test_reparametrisation_carries_the_material_along():
     """Parameter-spaced ellipse redistributed every 20 steps: the same motion as the material
-    run at the resolution's accuracy, the material fields following their labels."""
+    run at the resolution's accuracy, the material fields following their labels. Both at a
+    fixed N 64 (the redistributed run's spectrum turns up after t = 1, which would refine
+    it: the marked point converges at second order in N, -1.2692, -1.2714, -1.2720 at N 64,
+    128, 256)."""
     common = dict(physics={"reduced_area": 0.8, "capillary": 1.0},
                   membrane={"bending": [{"mode": 2, "amplitude": 0.3}]},
                   initial={"kind": "ellipse"})
-    material = {"points": 64, "t_end": 2.0, "tangential_velocity": "material"}
+    material = {"points": 64, "max_points": 64, "t_end": 2.0, "tangential_velocity": "material"}
     plain = run_bim(bim(numerics=material, **common))
     moved = run_bim(bim(numerics={**material, "reparametrize_every": 20}, **common))
     assert abs(float(plain["inclination_angle"][-1] - moved["inclination_angle"][-1])) < 1e-4
@@ -388,3 +391,19 @@ def test_frozen_geometry_operators_reproduce_the_elastic_traction():
         errors.append(np.max(np.abs(linear - direct)) / np.max(np.abs(direct)))
     assert errors[1] < 1e-3 and errors[2] < 1e-7
     assert errors[2] < 1e-4 * errors[1]  # spectral, not algebraic, convergence
+
+
+def test_option_objects_are_checked_where_they_are_built():
+    from mcvesicle.engines.bim.solver import LinearSolver
+    from mcvesicle.inference.data import DataError
+    from mcvesicle.inference.fit import Options
+    from mcvesicle.inference.models import BimResolution
+
+    with pytest.raises(ValueError, match="'gmres' or 'direct', got 'gmress'"):
+        LinearSolver("gmress")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="relative residual"):
+        LinearSolver("gmres", tol=0.0)
+    with pytest.raises(DataError, match="--model"):
+        Options(model="exact")  # type: ignore[arg-type]
+    with pytest.raises(ValueError, match="even number"):
+        BimResolution(points=31)

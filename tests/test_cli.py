@@ -224,6 +224,12 @@ t_end = 1.5
     assert result.exit_code == 0, result.stderr
     assert "N refined 16 -> 32" in result.stderr.splitlines()[-1]
     assert read_trajectory(out).sizes["point"] == 32
+    held = write(tmp_path / "held.toml", config.read_text().replace("max_points = 32",
+                                                                   "max_points = 16"))
+    result = runner.invoke(app, ["simulate", str(held), "--out", str(tmp_path / "held.nc")])
+    assert result.exit_code == 0, result.stderr  # complete, and it says N is too small
+    assert "unresolved at N 16 from t = 1" in result.stderr.splitlines()[-1]
+    assert "raise numerics.max_points" in result.stderr.splitlines()[-1]
 
 
 @pytest.mark.parametrize(("reduced_area", "extra", "needles"), [

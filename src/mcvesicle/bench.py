@@ -77,7 +77,7 @@ def _shear_065(points: int, t_end: float):
 
 def bim_rows() -> list[Row]:
     """The issue's shear run, time per step against N, and the ensemble mode."""
-    from .engines.bim.run import run_bim, run_bim_ensemble
+    from .engines.bim import run_bim, run_bim_ensemble
 
     rows = []
     # To t = 10 at N = 64 (imports and compilation excluded by a warm-up run). The stepping
@@ -184,7 +184,7 @@ def levelset_rows() -> list[Row]:
     box 8 x 8, dt 0.02), SBDF1 and SBDF2, from progress marks after the first step (start-up
     excluded)."""
     from .config import parse_config
-    from .engines.levelset.run import run_levelset
+    from .engines.levelset import run_levelset
 
     rows = []
     for (cells, steps), order in itertools.product(((64, 21), (128, 11), (256, 6)), (1, 2)):
@@ -204,33 +204,6 @@ def levelset_rows() -> list[Row]:
                      f"SBDF{order}",
                      f"{per_step:.3f} s",
                      f"a strain-20 run (1000 steps): about {1000 * per_step / 60:.0f} min"))
-    return rows
-
-
-def surface_force_rows() -> list[Row]:
-    """One construction of the level-set engine's surface force for an ellipse of semi-axes
-    1.4 and 0.7 in the 8 x 8 box, at the engine's point count, best of five (SBDF2 makes one
-    more per step)."""
-    from .config import LevelSet
-    from .engines.levelset.fluid import Grid
-    from .engines.levelset.surface_force import SurfaceForce
-    from .geometry import Curve, interpolate_periodic, resample_equal_arclength
-
-    rows = []
-    theta = 2 * np.pi * np.arange(512) / 512
-    x, y = 4.0 + 1.4 * np.cos(theta), 0.7 * np.sin(theta)
-    for cells in (128, 256):
-        n = LevelSet(cells=cells).membrane_points
-        alpha = resample_equal_arclength(Curve.from_points(x, y), n)
-        px, py = interpolate_periodic(x, alpha), interpolate_periodic(y, alpha)
-        grid = Grid(cells, cells, 8.0)
-        times = []
-        for _ in range(6):  # the first warms up
-            start = time.perf_counter()
-            SurfaceForce.on(grid, px, py)
-            times.append(time.perf_counter() - start)
-        rows.append((f"levelset, surface-force construction, {cells}^2 (N {n})",
-                     f"{min(times[1:]) * 1e3:.0f} ms", "best of 5"))
     return rows
 
 
@@ -254,7 +227,9 @@ def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim", "levelset")) -> 
         if "bim" in engines:
             rows += bim_rows() + cli_rows()
         if "levelset" in engines:
-            rows += levelset_rows() + surface_force_rows()
+            from .engines.levelset import surface_force_timings
+
+            rows += levelset_rows() + surface_force_timings()
     lines = [
         f"machine: {platform.machine()}, {_cpu()}, {os.cpu_count()} cores, "
         f"{platform.system()} {platform.release()}, Python {platform.python_version()}, "

@@ -12,12 +12,15 @@ import time
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 
 from . import __version__
 from .errors import McvesicleError
+
+if TYPE_CHECKING:
+    import xarray as xr
 
 app = typer.Typer(
     add_completion=False,
@@ -104,6 +107,9 @@ def _simulate(
     if "points" in ds and ds["points"].values[0] != ds["points"].values[-1]:
         refined = (f", N refined {ds['points'].values[0]:.0f} -> "
                    f"{ds['points'].values[-1]:.0f}")
+    if "unresolved_from" in ds.attrs:
+        refined += (f", unresolved at N {ds.sizes['point']} from t = "
+                    f"{ds.attrs['unresolved_from']:.4g} (raise numerics.max_points)")
     typer.echo(f"{out}: {status}, {ds.sizes['time']} frames{refined}, "
                f"{time.perf_counter() - start:.2f} s", err=True)
     if status != "complete":
@@ -141,6 +147,16 @@ def config_expand(config: Path) -> None:
         typer.echo(load_config(config).to_toml(), nl=False)
 
 
+def _theory_of(ds: xr.Dataset) -> xr.Dataset:
+    """The theory engine's run of a trajectory's own configuration."""
+    import tomllib
+
+    from .config import parse_config
+    from .simulate import run
+
+    return run(parse_config(tomllib.loads(ds.attrs["config"])).replace({"engine": "theory"}))
+
+
 @app.command()
 def plot(
     trajectory: Annotated[
@@ -171,7 +187,7 @@ def plot(
     from .plots import plot_deformation, plot_inclination, plot_snapshots
     from .plots.phase import plot_sweep_phase
     from .plots.style import plt
-    from .plots.sweep_figures import plot_sweep_histories, plot_sweep_steady, plot_with_theory
+    from .plots.sweep_figures import plot_sweep_histories, plot_sweep_steady
 
     kinds = ("angle", "deformation", "snapshots", "phase", "histories", "steady")
     if kind not in kinds:
@@ -192,7 +208,9 @@ def plot(
         else:
             ds = read_trajectory(trajectory)
             if kind == "angle" and theory:
-                fig = plot_with_theory(ds, trajectory.stem)
+                fig = plot_inclination([ds, _theory_of(ds)],
+                                       [f"{trajectory.stem} ({ds.attrs['engine']})", "theory"],
+                                       styles=["o", "-"])
             elif kind == "angle":
                 fig = plot_inclination([ds], [trajectory.stem])
             elif kind == "deformation":

@@ -74,7 +74,7 @@ def _evaluate(modes: tuple[FourierMode, ...], theta0: np.ndarray) -> np.ndarray:
 
 
 class SpontaneousCurvature(BaseModel):
-    """a*H~(theta0) = mean + sum of modes (label ``eq: achi``)."""
+    """a*H~(theta0) = mean + sum of modes (eq. (2.14) ``eq: achi``)."""
 
     model_config = _STRICT
     mean: Float = 0.0
@@ -124,6 +124,17 @@ class Physics(BaseModel):
     channel_width: Float = Field(default=5.0, gt=0.0)  # Poiseuille half-width, in units of a
 
 
+#: Below this reduced area the default initial shape is the ellipse: the mode-2 shape
+#: r = 1 + s cos 2 theta is convex only for s <= 1/5, i.e. reduced_area >= 0.9444, and
+#: becomes a dumbbell with a sharp waist below (curvature -26 at 0.65).
+MODES_MIN_REDUCED_AREA = 0.95
+
+
+def default_kind(reduced_area: float) -> str:
+    """The initial shape used when ``initial.kind`` is not given."""
+    return "modes" if reduced_area >= MODES_MIN_REDUCED_AREA else "ellipse"
+
+
 class Initial(BaseModel):
     """Initial shape, with its reduced area fixed exactly by ``physics.reduced_area``.
 
@@ -132,7 +143,7 @@ class Initial(BaseModel):
     root finding. ``kind = "ellipse"``: an ellipse with its long axis at ``inclination``
     (smoother than "modes" at small reduced area; the theory takes its radius modes).
     Without ``kind`` the configuration chooses "modes" for reduced_area >= 0.95 and
-    "ellipse" below (:func:`mcvesicle.initial.default_kind`); ``config expand`` shows the
+    "ellipse" below (:func:`default_kind`); ``config expand`` shows the
     choice. A "modes" shape that cannot reach ``physics.reduced_area`` is refused.
     ``center`` places the centroid (it matters in Poiseuille flow).
     """
@@ -142,6 +153,16 @@ class Initial(BaseModel):
     inclination: Float = math.pi / 4
     shape: tuple[FourierMode, ...] = ()
     center: tuple[Float, Float] = (0.0, 0.0)
+
+    def modes_direction(self) -> dict[int, tuple[float, float]]:
+        """{n: (p_n, q_n)} of the "modes" shape: mode 2 at ``inclination`` plus ``shape``."""
+        direction: dict[int, tuple[float, float]] = {
+            2: (np.cos(2 * self.inclination), np.sin(2 * self.inclination))}
+        for m in self.shape:
+            p, q = direction.get(m.mode, (0.0, 0.0))
+            direction[m.mode] = (p + m.amplitude * np.cos(m.phase),
+                                 q - m.amplitude * np.sin(m.phase))
+        return direction
 
 
 class Numerics(BaseModel):
@@ -356,8 +377,6 @@ class Config(BaseModel):
     @model_validator(mode="after")
     def _initial_kind(self) -> Config:
         if "kind" not in self.initial.model_fields_set:
-            from .initial import default_kind  # below this module: it reads a Config
-
             kind = default_kind(self.physics.reduced_area)
             if kind != self.initial.kind:
                 initial = self.initial.model_copy(update={"kind": kind})
@@ -399,9 +418,7 @@ class Config(BaseModel):
 
     def _modes_reachable(self) -> None:
         from .geometry import shape_with_reduced_area
-        from .initial import modes_direction
-
-        direction = modes_direction(self.initial.inclination, self.initial.shape)
+        direction = self.initial.modes_direction()
         try:
             shape_with_reduced_area(self.physics.reduced_area, direction, 256)
         except ValueError as err:

@@ -9,7 +9,7 @@ smooth periodic integrands. Every function accepts a leading batch axis: arrays 
 Conventions follow the paper (appendix E): the outward normal is the tangent rotated
 clockwise, the curvature ``H = s . dn/ds`` is positive on a counter-clockwise circle, and
 the inclination angle is that of the long axis of the ellipse with the same inertia tensor
-(labels ``eq:InertiaTensor``, ``eq:ddef``, ``eqn:incAngle``).
+(eq. (E 25) ``eq:InertiaTensor``, eq. (E 26) ``eq:ddef``, eq. (3.32) ``eqn:incAngle``).
 """
 
 from __future__ import annotations
@@ -133,7 +133,7 @@ class Curve:
     def second_moments(self) -> tuple[Array, Array, Array]:
         """Area moments (int x^2, int xy, int y^2) of the enclosed region about its centroid.
 
-        The paper's inertia tensor (label ``eq:InertiaTensor``) is
+        The paper's inertia tensor (eq. (E 25) ``eq:InertiaTensor``) is
         ``[[Myy, -Mxy], [-Mxy, Mxx]]`` in terms of these.
         """
         cx, cy = self.centroid
@@ -150,7 +150,8 @@ class Curve:
         return np.stack([np.stack([myy, -mxy], -1), np.stack([-mxy, mxx], -1)], -2)
 
     def deformation(self) -> Array:
-        """Taylor deformation D = (L1 - L2)/(L1 + L2) of the equivalent ellipse (``eq:ddef``)."""
+        """Taylor deformation D = (L1 - L2)/(L1 + L2) of the equivalent ellipse (eq. (E 26)
+        ``eq:ddef``)."""
         lam = np.linalg.eigvalsh(self.inertia_tensor())
         s1, s2 = np.sqrt(lam[..., 1]), np.sqrt(lam[..., 0])
         return (s1 - s2) / (s1 + s2)
@@ -163,7 +164,7 @@ class Curve:
     def radius_modes(self, n_modes: int) -> tuple[Array, Array]:
         """Fourier modes of the radius about the centroid, normalised by a = L / (2 pi).
 
-        r(theta)/a = 1 + sum_{n>=0} a_n cos(n theta) + b_n sin(n theta) (label ``eqn:rhodef``,
+        r(theta)/a = 1 + sum_{n>=0} a_n cos(n theta) + b_n sin(n theta) (eq. (2.1) ``eqn:rhodef``,
         with the paper's eps included), for a curve that is star-shaped about its centroid.
         The integral over the polar angle is changed to one over alpha,
         a_n = (1/pi) int r cos(n theta) theta'(alpha) d alpha, so no interpolation is needed.

@@ -6,14 +6,12 @@ The engines that discretise the membrane take its material points and labels
 
 from __future__ import annotations
 
-from collections.abc import Sequence
-
 import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import brentq
 from scipy.special import ellipe
 
-from .config import Config, FourierMode
+from .config import Config
 from .geometry import (
     Curve,
     interpolate_periodic,
@@ -23,17 +21,6 @@ from .geometry import (
 
 Array = NDArray[np.float64]
 _FINE = 1024  # the shape is built on this many points, then sampled
-
-#: Below this reduced area the default initial shape is the ellipse: the mode-2 shape
-#: r = 1 + s cos 2 theta is convex only for s <= 1/5, i.e. reduced_area >= 0.9444, and
-#: becomes a dumbbell with a sharp waist below (curvature -26 at 0.65).
-MODES_MIN_REDUCED_AREA = 0.95
-
-
-def default_kind(reduced_area: float) -> str:
-    """The initial shape used when ``initial.kind`` is not given."""
-    return "modes" if reduced_area >= MODES_MIN_REDUCED_AREA else "ellipse"
-
 
 def ellipse_aspect(reduced_area: float) -> float:
     """Axis ratio q of the ellipse (cos t, q sin t) with the given reduced area.
@@ -62,19 +49,8 @@ def _ellipse(aspect: float, inclination: float, t: Array) -> tuple[Array, Array]
     return c * x0 - s * y0, s * x0 + c * y0
 
 
-def modes_direction(inclination: float, shape: Sequence[FourierMode]
-                    ) -> dict[int, tuple[float, float]]:
-    """{n: (p_n, q_n)} of the "modes" shape: mode 2 at ``inclination`` plus ``shape``."""
-    direction: dict[int, tuple[float, float]] = {
-        2: (np.cos(2 * inclination), np.sin(2 * inclination))}
-    for m in shape:
-        p, q = direction.get(m.mode, (0.0, 0.0))
-        direction[m.mode] = (p + m.amplitude * np.cos(m.phase), q - m.amplitude * np.sin(m.phase))
-    return direction
-
-
 def _modes(config: Config) -> tuple[Array, Array]:
-    direction = modes_direction(config.initial.inclination, config.initial.shape)
+    direction = config.initial.modes_direction()
     x, y, _ = shape_with_reduced_area(config.physics.reduced_area, direction, _FINE)
     return x, y
 
@@ -96,8 +72,7 @@ def initial_modes(config: Config, n_modes: int) -> tuple[Array, Array]:
                                    ).radius_modes(n_modes)
         a[2:], b[2:] = ea[2:], eb[2:]
     else:
-        for mode, (p, q) in modes_direction(config.initial.inclination,
-                                            config.initial.shape).items():
+        for mode, (p, q) in config.initial.modes_direction().items():
             if mode <= n_modes:
                 a[mode], b[mode] = p, q
     n = np.arange(n_modes + 1)

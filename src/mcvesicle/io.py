@@ -15,16 +15,23 @@ import os
 import tomllib
 import uuid
 import zipfile
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import xarray as xr
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
-from .errors import McvesicleError
+from .errors import DegenerateShapeError, McvesicleError
+from .geometry import Curve, unwrap_inclination
+from .membrane import material_fields
+
+if TYPE_CHECKING:
+    from .config import Config
+
+Array = NDArray[np.float64]
 
 __all__ = [
     "POINT_VARIABLES",
@@ -37,6 +44,7 @@ __all__ = [
     "is_complete",
     "load_arrays",
     "make_trajectory",
+    "membrane_trajectory",
     "read_trajectory",
     "save_arrays_atomically",
     "write_trajectory",
@@ -228,6 +236,81 @@ def make_trajectory(
     return xr.Dataset(data, coords=coords, attrs=attrs)
 
 
+def _radius_modes(curve: Curve, n_modes: int) -> tuple[Array, Array]:
+    """Shape modes per frame; NaN for a frame that is not star-shaped about its centroid."""
+    try:
+        return curve.radius_modes(n_modes)
+    except DegenerateShapeError:
+        a = np.full((curve.x.shape[0], n_modes + 1), np.nan)
+        b = a.copy()
+        for j in range(curve.x.shape[0]):
+            with contextlib.suppress(DegenerateShapeError):
+                a[j], b[j] = Curve.from_points(curve.x[j], curve.y[j]).radius_modes(n_modes)
+        return a, b
+
+
+def _marked_point(pos: Array, labels: Array, cx: Array, cy: Array) -> Array:
+    """Polar angle of the material point with label 0 (mod 2 pi), unwrapped in time.
+
+    Linear between the two points whose labels bracket it; while the points are material
+    this is simply the point that started at polar angle 0.
+    """
+    n = labels.shape[-1]
+    frame = np.arange(labels.shape[0])
+    folded = np.mod(labels + np.pi, 2 * np.pi) - np.pi
+    i = np.argmin(np.abs(folded), axis=-1)
+    near = folded[frame, i]
+    i2 = np.where(near < 0, (i + 1) % n, (i - 1) % n)
+    gap = np.mod(folded[frame, i2] - near + np.pi, 2 * np.pi) - np.pi
+    ratio = np.divide(-near, gap, out=np.zeros_like(gap), where=(near != 0.0) & (gap != 0.0))
+    w = np.clip(ratio, 0.0, 1.0)
+    x = (1 - w) * pos[frame, i] + w * pos[frame, i2]
+    y = (1 - w) * pos[frame, n + i] + w * pos[frame, n + i2]
+    phase = np.arctan2(y - cy, x - cx)
+    return np.unwrap(phase)
+
+
+def membrane_trajectory(config: Config, time: Sequence[float], positions: Sequence[Array],
+                        tension: Sequence[Array], labels: Sequence[Array], status: str,
+                        stopped: int = -1, engine: str = "bim",
+                        extra: dict[str, xr.DataArray] | None = None) -> xr.Dataset:
+    """The Trajectory of a membrane's saved frames (either engine): stacked positions (2N,),
+    tension and material labels (N,) each, and ``extra`` (time,) series; frames from
+    ``stopped`` on (if >= 0) are dropped. The shape, the material fields at the labels and
+    the marked material point are computed from the frames."""
+    end = len(time) if stopped < 0 else stopped
+    pos = np.stack(positions[:end])
+    labs = np.stack(labels[:end])
+    n = pos.shape[-1] // 2
+    curve = Curve.from_points(pos[:, :n], pos[:, n:])
+    n_modes = min(16, n // 2 - 1)
+    a, b = _radius_modes(curve, n_modes)
+    cx, cy = curve.centroid
+    nt = pos.shape[0]
+    bending, curvature = material_fields([config] * nt, labs, curve.speed)
+    return make_trajectory(
+        np.array(time[:end]),
+        x=pos[:, :n],
+        y=pos[:, n:],
+        bending=bending,
+        spontaneous_curvature=curvature,
+        tension=np.stack(tension[:end]),
+        area=curve.area,
+        length=curve.length,
+        reduced_area=curve.reduced_area,
+        inclination_angle=unwrap_inclination(curve.inclination_angle()),
+        deformation=curve.deformation(),
+        material_phase=_marked_point(pos, labs, cx, cy),
+        modes=np.arange(n_modes + 1),
+        a=a,
+        b=b,
+        config_toml=config.to_toml(),
+        engine=engine,
+        status=status,
+        extra={name: v[:end] for name, v in (extra or {}).items()},
+    )
+
+
 def _check_dataset(ds: xr.Dataset, where: str) -> None:
     """Raise TrajectoryError unless ``ds`` has every required variable, dim and attr."""
     missing = [n for n in (*REQUIRED_VARIABLES, "time", "mode") if n not in ds.variables]
@@ -328,6 +411,16 @@ def read_trajectory(path: str | os.PathLike[str]) -> xr.Dataset:
 
     Raises :class:`TrajectoryError` with a one-line message if the file is missing, truncated or
     corrupt, or lacks required variables or attributes.
+
+    >>> import tempfile
+    >>> from mcvesicle.config import parse_config
+    >>> from mcvesicle.simulate import run
+    >>> ds = run(parse_config({"physics": {"reduced_area": 0.99, "capillary": 0.01},
+    ...                        "numerics": {"t_end": 1.0}}))
+    >>> path = write_trajectory(ds, Path(tempfile.mkdtemp()) / "theory.nc")
+    >>> again = read_trajectory(path)
+    >>> again.attrs["status"], bool((again["inclination_angle"] == ds["inclination_angle"]).all())
+    ('complete', True)
     """
     source = Path(path)
     if not source.exists():

@@ -1,7 +1,7 @@
 """Elastic membrane forces with variable bending stiffness and spontaneous curvature.
 
 The force per unit length that the membrane exerts on the surrounding fluid is the paper's
-label ``eq:elastictraction``, made dimensionless with stresses mu_out * shear_rate and
+eq. (2.12) ``eq:elastictraction``, made dimensionless with stresses mu_out * shear_rate and
 lengths a, so that the bending part carries 1/Ca:
 
     f = (1/Ca) [ (b (H - h))_ss n + H (b (H - h))_s s ] + [ -sigma H n + sigma_s s ],
@@ -28,13 +28,18 @@ the same -X_ssss form for uniform membranes). All arrays may carry a leading bat
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from functools import cached_property, lru_cache
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from .geometry import Curve, fourier_derivative
+
+if TYPE_CHECKING:
+    from .config import Config
 
 Array = NDArray[np.float64]
 
@@ -151,7 +156,7 @@ def membrane_operators(
 def elastic_force(
     curve: Curve, b: ArrayLike, h: ArrayLike, sigma: ArrayLike, capillary: ArrayLike
 ) -> Array:
-    """The force (..., 2N) of ``eq:elastictraction`` evaluated directly with FFT derivatives."""
+    """The force (..., 2N) of eq. (2.12) ``eq:elastictraction``, directly with FFT derivatives."""
     b = np.asarray(b, dtype=float)
     h = np.asarray(h, dtype=float)
     sigma = np.broadcast_to(np.asarray(sigma, dtype=float), curve.x.shape)
@@ -175,3 +180,48 @@ def bending_energy(curve: Curve, b: ArrayLike, h: ArrayLike) -> Array:
     h = np.asarray(h, dtype=float)
     integrand = 0.5 * b * (curve.curvature - h) ** 2 * curve.speed
     return integrand.sum(axis=-1) * (2.0 * np.pi / curve.n_points)
+
+
+@dataclass(frozen=True)
+class MaterialFields:
+    """The membranes' B/<B> - 1 and a H~ of K configurations as trigonometric sums of the
+    label, sum_m A_m cos(m l + phase_m), held as (K, M) arrays (zero-padded) so that one
+    vectorised evaluation serves a whole ensemble at every step."""
+
+    modes: Array  # (K, 2, M): bending and spontaneous-curvature mode numbers
+    amplitudes: Array  # (K, 2, M)
+    phases: Array  # (K, 2, M)
+    mean: Array  # (K, 2): 1 for the bending, a H~'s mean
+
+    @classmethod
+    def of(cls, configs: Sequence[Config]) -> MaterialFields:
+        tables = [(c.membrane.bending, c.membrane.spontaneous_curvature.modes) for c in configs]
+        width = max([1] + [len(t) for pair in tables for t in pair])
+        arrays = np.zeros((3, len(configs), 2, width))
+        for i, pair in enumerate(tables):
+            for j, terms in enumerate(pair):
+                for m, term in enumerate(terms):
+                    arrays[:, i, j, m] = term.mode, term.amplitude, term.phase
+        mean = np.array([[1.0, c.membrane.spontaneous_curvature.mean] for c in configs])
+        return cls(arrays[0], arrays[1], arrays[2], mean)
+
+    @property
+    def uniform(self) -> bool:
+        """Whether no field depends on the label."""
+        return not np.any(self.amplitudes)
+
+    def at(self, labels: Array, speed: Array) -> tuple[Array, Array]:
+        """b = B/<B> (normalised by its perimeter average) and a H~ at the labels, (K, N)
+        each; ``speed`` is the length element |dX/dalpha| of the points (the weight)."""
+        terms = np.cos(self.modes[..., None] * labels[:, None, None, :]
+                       + self.phases[..., None])
+        fields = self.mean[..., None] + np.sum(self.amplitudes[..., None] * terms, axis=-2)
+        b, h = fields[:, 0], fields[:, 1]
+        b /= (np.sum(b * speed, axis=-1) / np.sum(speed, axis=-1))[:, None]
+        return b, h
+
+
+def material_fields(configs: Sequence[Config], labels: Array, speed: Array
+                    ) -> tuple[Array, Array]:
+    """b = B/<B> and a H~ at the labels of K configurations (:class:`MaterialFields`)."""
+    return MaterialFields.of(configs).at(labels, speed)

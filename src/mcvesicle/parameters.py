@@ -4,7 +4,7 @@ The paper (Gera, Salac & Spagnolie, section 2.4) writes the shape as r/a = 1 + e
 rho = O(1), the bending stiffness as B/<B> = 1 + eps*kappa, the spontaneous curvature as
 a*H~ = H0 + eps*zeta, the capillary number as Ca = eps*C, and measures time t_paper in
 units of eps/gamma_dot. The small parameter is tied to the reduced area by
-eps = sqrt(2/3) sqrt(1 - R_A) / Q (label ``eq: A`` and the definition of Q).
+eps = sqrt(2/3) sqrt(1 - R_A) / Q (eq. (2.4) ``eq: A`` and the definition of Q).
 
 The physical (canonical) description used by every engine has no eps: amplitudes are the
 products eps*kappa_bar and eps*zeta_bar, Ca = eps*C, and time is in strain units
@@ -18,7 +18,8 @@ import math
 
 
 def deformation_amplitude(reduced_area: float) -> float:
-    """delta = eps*Q = sqrt(2 (1 - R_A) / 3), the physical mode-2 amplitude (``eqn:rstwoeqRA``)."""
+    """delta = eps*Q = sqrt(2 (1 - R_A) / 3), the physical mode-2 amplitude (eq. (3.25)
+    ``eqn:rstwoeqRA``)."""
     return math.sqrt(2.0 * (1.0 - reduced_area) / 3.0)
 
 

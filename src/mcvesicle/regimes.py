@@ -168,6 +168,16 @@ def classify(
     the angle (swinging) or the deformation (trembling), nan for tank-treading. The mean angle is
     a time average over whole cycles when found (axial mean for tumbling, nan if the rotation has
     no preferred axis). Tumbling in either sense is detected.
+
+    >>> import numpy as np
+    >>> t = np.linspace(0.0, 40.0, 2001)
+    >>> swing = classify(t, 0.6 + 0.2 * np.sin(t))
+    >>> swing.regime, round(swing.period, 4), round(swing.amplitude, 4)
+    ('swinging', 6.2832, 0.2)
+    >>> classify(t, np.pi / 4 - 0.5 * t).regime
+    'tumbling'
+    >>> classify(t, np.full_like(t, 0.3)).regime
+    'tank-treading'
     """
     t = _as_series("time", time, None)
     phi = _as_series("inclination_angle", inclination_angle, t.size)

@@ -1,8 +1,9 @@
-"""run(config) -> Trajectory: the one entry point that picks the engine."""
+"""run(config) -> Trajectory: the one entry point that picks the engine; run_ensemble for
+several configurations, batched where the engine can."""
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Hashable, Sequence
 from pathlib import Path
 
 import xarray as xr
@@ -34,6 +35,13 @@ def run(
     be read whole (a run killed while the disk filled, a file cut short) is reported to
     ``notify`` in one line and the run starts from t = 0; one that belongs to another
     configuration raises :class:`.io.CheckpointError`.
+
+    >>> from mcvesicle.config import parse_config
+    >>> config = parse_config({"engine": "bim", "numerics": {"t_end": 0.05},
+    ...                        "physics": {"reduced_area": 0.9, "capillary": 10.0}})
+    >>> ds = run(config)
+    >>> ds.attrs["status"], ds.sizes["point"], [float(t) for t in ds["time"][-2:]]
+    ('complete', 64, [0.04, 0.05])
     """
     if resume and checkpoint is not None and checkpoint.is_file():
         from .io import CheckpointError, load_arrays
@@ -49,11 +57,40 @@ def run(
 
         return run_theory(config, progress=progress)
     if config.engine == "bim":
-        from .engines.bim.run import run_bim
+        from .engines.bim import run_bim
 
         return run_bim(config, progress=progress, checkpoint=checkpoint, resume=resume)
     if config.engine == "levelset":
-        from .engines.levelset.run import run_levelset
+        from .engines.levelset import run_levelset
 
         return run_levelset(config, progress=progress, checkpoint=checkpoint, resume=resume)
     raise EngineUnavailable(f"engine: '{config.engine}' is not available in this version")
+
+
+def ensemble_key(config: Config) -> Hashable | None:
+    """Configurations with equal keys can advance in one batched step (:func:`run_ensemble`);
+    None: this engine never batches."""
+    if config.engine != "bim":
+        return None
+    from .engines.bim import ensemble_key as bim_key
+
+    return ("bim", *bim_key(config))
+
+
+def run_ensemble(
+    configs: Sequence[Config],
+    progress: Progress | None = None,
+    checkpoint: Path | None = None,
+    resume: bool = False,
+) -> list[xr.Dataset]:
+    """Simulate several configurations: in one batched boundary-integral run when they share
+    an :func:`ensemble_key` (one step advances all; ``checkpoint`` holds them all), else
+    one :func:`run` each (then only a single configuration takes a ``checkpoint``)."""
+    keys = {ensemble_key(c) for c in configs}
+    if len(configs) > 1 and len(keys) == 1 and None not in keys:
+        from .engines.bim import run_bim_ensemble
+
+        return run_bim_ensemble(configs, progress, checkpoint, resume)
+    if len(configs) > 1 and checkpoint is not None:
+        raise ValueError("a checkpoint holds one run or one batch of equal ensemble keys")
+    return [run(c, progress, checkpoint, resume) for c in configs]

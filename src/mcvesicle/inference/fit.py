@@ -85,6 +85,8 @@ class Options:
             raise DataError("--C must be > 0")
         if not self.modes or min(self.modes) < 1:
             raise DataError("candidate modes must be integers >= 1")
+        if self.model not in ("auto", "theory", "bim"):
+            raise DataError(f"--model: 'auto', 'theory' or 'bim', got {self.model!r}")
 
 
 @dataclass(frozen=True)
@@ -332,7 +334,7 @@ def fit_theory(obs: Observation, viscosity_ratio: float | None) -> _Theory:
 
 
 def _reduced_area_of_delta(delta: float, err: float | None) -> Estimate:
-    """R_A = 1 - 3 delta^2 / 2 (label ``eqn:rstwoeqRA``), dR_A = 3 delta d delta."""
+    """R_A = 1 - 3 delta^2 / 2 (eq. (3.25) ``eqn:rstwoeqRA``), dR_A = 3 delta d delta."""
     ra = 1 - 1.5 * delta**2
     if not 0 < ra < 1:
         raise DataError(f"the fitted deformation amplitude {delta:.3g} gives no valid "

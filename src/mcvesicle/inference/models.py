@@ -1,7 +1,7 @@
 """Forward models of an inclination-angle series, batched over parameter sets.
 
 * :func:`theory_angles`: the leading-order angle equation for a mode-2 variation
-  (``eqn:phitO1M=2``, :class:`~mcvesicle.engines.theory.AngleEquation`),
+  (eq. (4.39) ``eqn:phitO1M=2``, :class:`~mcvesicle.engines.theory.AngleEquation`),
 
       d phi/d tau = (cos 2 phi + k sin(2 phi + tau + psi)) / mu,
 
@@ -69,8 +69,16 @@ def theory_angles(tau: Array, mu: Array, k: Array, psi: Array, phi0: Array) -> A
 
 @dataclass(frozen=True)
 class BimResolution:
+    """The full simulations' resolution: N points (even, >= 8) and a fixed step dt."""
+
     points: int = 32
     dt: float = 0.01
+
+    def __post_init__(self) -> None:
+        if self.points < 8 or self.points % 2:
+            raise ValueError(f"BimResolution.points: an even number >= 8, got {self.points}")
+        if not self.dt > 0.0:
+            raise ValueError(f"BimResolution.dt: a positive step, got {self.dt}")
 
 
 @dataclass(frozen=True)
@@ -113,7 +121,7 @@ def bim_series(tau: Array, vesicles: Sequence[PaperParameters],
 
     NaN rows for a vesicle whose run failed.
     """
-    from ..engines.bim.run import run_bim_ensemble
+    from ..simulate import run_ensemble
 
     save_every = 2
     frame = resolution.dt * save_every
@@ -121,7 +129,7 @@ def bim_series(tau: Array, vesicles: Sequence[PaperParameters],
     configs = [v.config(float(t_end), resolution, save_every) for v in vesicles]
     phi = np.full((len(vesicles), tau.size), np.nan)
     deformation = phi.copy()
-    for i, ds in enumerate(run_bim_ensemble(configs)):
+    for i, ds in enumerate(run_ensemble(configs)):
         time, angle, d = (ds[name].values for name in ("time", "inclination_angle",
                                                          "deformation"))
         if ds.attrs["status"] == "complete" and np.all(np.isfinite(angle)):

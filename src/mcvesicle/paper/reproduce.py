@@ -20,8 +20,7 @@ import numpy as np
 import xarray as xr
 
 from ..config import Config, parse_config
-from ..engines.bim.run import run_bim_ensemble
-from ..engines.theory.steady import steady_deformation, steady_inclination
+from ..engines.theory import steady_deformation, steady_inclination
 from ..io import write_trajectory
 from ..parameters import reduced_area_from_eps
 from ..plots import (
@@ -34,7 +33,7 @@ from ..plots import (
 )
 from ..plots.style import plt
 from ..regimes import classify
-from ..simulate import run
+from ..simulate import run, run_ensemble
 from .theory_figures import fig5
 
 Progress = Callable[[str], None]
@@ -112,7 +111,7 @@ def fig2(out: Path, res: Resolution) -> Panel:
         groups.setdefault(c.numerics.points, []).append(i)
     by_index: dict[int, xr.Dataset] = {}
     for idx in groups.values():  # one ensemble per resolution
-        by_index.update(zip(idx, run_bim_ensemble([configs[i] for i in idx]), strict=True))
+        by_index.update(zip(idx, run_ensemble([configs[i] for i in idx]), strict=True))
     runs = [by_index[i] for i in range(len(configs))]
     eps = np.array(res.fig2_eps)
     d_sim = np.array([float(ds["deformation"][-1]) for ds in runs])
@@ -243,7 +242,7 @@ def fig6(out: Path, res: Resolution) -> tuple[Panel, dict[float, dict[int, xr.Da
                      "kappa_bar_over_C": k}
             every = max(1, round(res.fig6_t_end / res.dt / 200))  # ~200 frames per run
             configs.append(_bim(paper, res, res.fig6_t_end, save_every=every, points=64))
-    runs = run_bim_ensemble(configs)
+    runs = run_ensemble(configs)
     by_k: dict[float, dict[int, xr.Dataset]] = {k: {} for k in amplitudes}
     for i, ds in enumerate(runs):
         by_k[amplitudes[i // 8]][i % 8 + 1] = ds

@@ -1,5 +1,5 @@
-"""Figures over a sweep folder: angle histories against M (Fig. 6), steady states against
-eps (Fig. 2), and a trajectory overlaid on the theory for its own configuration."""
+"""Figures over a sweep folder: angle histories against M (Fig. 6) and steady states against
+eps (Fig. 2), with the theory's closed forms."""
 
 from __future__ import annotations
 
@@ -12,10 +12,8 @@ import xarray as xr
 from matplotlib.figure import Figure
 
 from ..config import parse_config
-from ..engines.theory.steady import steady_deformation, steady_inclination
+from ..engines.theory import steady_deformation, steady_inclination
 from ..io import read_trajectory
-from ..simulate import run
-from .angle import plot_inclination
 from .histories import plot_angle_histories, plot_steady_comparison
 from .phase import SummaryError, load_summary, sweep_axes
 
@@ -62,11 +60,3 @@ def plot_sweep_steady(folder: str | os.PathLike[str], axis: str = "paper.eps") -
         np.array([steady_inclination(r, lam) for r in ra]),
         title=f"steady states against {axis} (lines: theory at each run's reduced area)",
     )
-
-
-def plot_with_theory(ds: xr.Dataset, label: str) -> Figure:
-    """A trajectory's inclination angle with the theory engine's run of the same configuration."""
-    config = parse_config(tomllib.loads(ds.attrs["config"]))
-    theory = run(config.replace({"engine": "theory"}))
-    return plot_inclination([ds, theory], [f"{label} ({ds.attrs['engine']})", "theory"],
-                            styles=["o", "-"])

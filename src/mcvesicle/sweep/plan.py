@@ -16,9 +16,8 @@ from pathlib import Path
 from typing import Any
 
 from ..config import Config
-from ..engines.bim.run import SHARED_NUMERICS
 from ..io import is_complete
-from ..simulate import CHECKPOINTED_ENGINES
+from ..simulate import CHECKPOINTED_ENGINES, ensemble_key
 from .spec import SweepSpec
 from .store import run_id, run_path
 from .tasks import Task
@@ -45,14 +44,6 @@ def make_plan(spec: SweepSpec, out_dir: str | os.PathLike[str]) -> Plan:
     return Plan(runs=runs, pending=pending)
 
 
-def _ensemble_key(config: Config) -> tuple[Any, ...] | None:
-    """Runs with equal keys can share one batched step (None: never batched)."""
-    if config.engine != "bim":
-        return None
-    num = tuple(getattr(config.numerics, name) for name in SHARED_NUMERICS)
-    return (*num, config.physics.flow, config.physics.channel_width, config.output)
-
-
 def _batch_checkpoint(out_dir: Path, ids: list[str]) -> Path:
     digest = hashlib.sha256(" ".join(ids).encode()).hexdigest()[:16]
     return out_dir / "runs" / f"batch-{digest}.ckpt"
@@ -67,7 +58,7 @@ def make_tasks(plan: Plan, out_dir: str | os.PathLike[str], batch: int = 1) -> l
     groups: dict[Any, list[list[str]]] = {}
     singles: list[list[str]] = []
     for rid in plan.pending:
-        key = _ensemble_key(plan.runs[rid]) if batch > 1 else None
+        key = ensemble_key(plan.runs[rid]) if batch > 1 else None
         if key is None:
             singles.append([rid])
             continue

@@ -44,14 +44,11 @@ def one_line(exc: BaseException) -> str:
 
 
 def _simulate(configs: Sequence[Config], checkpoint: Path | None) -> list[xr.Dataset]:
-    if len(configs) == 1:
-        from ..simulate import CHECKPOINTED_ENGINES, run
+    from ..simulate import CHECKPOINTED_ENGINES, run_ensemble
 
-        ckpt = checkpoint if configs[0].engine in CHECKPOINTED_ENGINES else None
-        return [run(configs[0], checkpoint=ckpt, resume=ckpt is not None)]
-    from ..engines.bim.run import run_bim_ensemble
-
-    return run_bim_ensemble(configs, checkpoint=checkpoint, resume=checkpoint is not None)
+    if len(configs) == 1 and configs[0].engine not in CHECKPOINTED_ENGINES:
+        checkpoint = None
+    return run_ensemble(configs, checkpoint=checkpoint, resume=checkpoint is not None)
 
 
 def _simulate_safely(config: Config, checkpoint: Path | None) -> tuple[xr.Dataset, float]:

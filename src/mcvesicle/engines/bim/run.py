@@ -16,7 +16,6 @@ uninterrupted one.
 
 from __future__ import annotations
 
-import contextlib
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -28,16 +27,15 @@ from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from ...config import Config
-from ...errors import DegenerateShapeError
 from ...geometry import (
     Curve,
     interpolate_periodic,
     resample_equal_arclength,
-    unwrap_inclination,
     upsample_periodic,
 )
 from ...initial import initial_points
-from ...io import CheckpointError, load_arrays, make_trajectory, save_arrays_atomically
+from ...io import CheckpointError, load_arrays, membrane_trajectory, save_arrays_atomically
+from ...membrane import MaterialFields
 from .krylov import FrozenLU
 from .solver import (
     LinearSolver,
@@ -121,6 +119,10 @@ class _State:
     reference_area: Array
     reference_length: Array
     reference_time: float
+    # when each membrane first outgrew N at numerics.max_points (NaN: never), (K,)
+    unresolved: Array
+    # before this time N is not judged: the first strain unit, and one after a refinement
+    settled: float
     level: int = 0  # the step is dt 2^-level
     ticks: int = 0  # time in units of dt 2^-FINEST
     area_prev: Array | None = None  # area and length after the last accepted step, (K,)
@@ -167,6 +169,8 @@ class _State:
             frame_points=np.array(self.frames.points, dtype=np.int64),
             reference=np.stack([self.reference_area, self.reference_length]),
             reference_time=self.reference_time,
+            unresolved=self.unresolved,
+            settled=self.settled,
             control=np.array([self.level, self.ticks, self.stalls, self.chain, self.calm,
                               self.rejected], dtype=np.int64),
             control_errors=np.array([self.rejected_error, self.floor, self.smallest,
@@ -225,53 +229,10 @@ class _State:
             reference_area=data["reference"][0].copy(),
             reference_length=data["reference"][1].copy(),
             reference_time=float(data["reference_time"]),
+            unresolved=data["unresolved"].copy(),
+            settled=float(data["settled"]),
             frames=frames,
         )
-
-
-@dataclass(frozen=True)
-class MaterialFields:
-    """The membranes' B/<B> - 1 and a H~ of K configurations as trigonometric sums of the
-    label, sum_m A_m cos(m l + phase_m), held as (K, M) arrays (zero-padded) so that one
-    vectorised evaluation serves a whole ensemble at every step."""
-
-    modes: Array  # (K, 2, M): bending and spontaneous-curvature mode numbers
-    amplitudes: Array  # (K, 2, M)
-    phases: Array  # (K, 2, M)
-    mean: Array  # (K, 2): 1 for the bending, a H~'s mean
-
-    @classmethod
-    def of(cls, configs: Sequence[Config]) -> MaterialFields:
-        tables = [(c.membrane.bending, c.membrane.spontaneous_curvature.modes) for c in configs]
-        width = max([1] + [len(t) for pair in tables for t in pair])
-        arrays = np.zeros((3, len(configs), 2, width))
-        for i, pair in enumerate(tables):
-            for j, terms in enumerate(pair):
-                for m, term in enumerate(terms):
-                    arrays[:, i, j, m] = term.mode, term.amplitude, term.phase
-        mean = np.array([[1.0, c.membrane.spontaneous_curvature.mean] for c in configs])
-        return cls(arrays[0], arrays[1], arrays[2], mean)
-
-    @property
-    def uniform(self) -> bool:
-        """Whether no field depends on the label."""
-        return not np.any(self.amplitudes)
-
-    def at(self, labels: Array, speed: Array) -> tuple[Array, Array]:
-        """b = B/<B> (normalised by its perimeter average) and a H~ at the labels, (K, N)
-        each; ``speed`` is the length element |dX/dalpha| of the points (the weight)."""
-        terms = np.cos(self.modes[..., None] * labels[:, None, None, :]
-                       + self.phases[..., None])
-        fields = self.mean[..., None] + np.sum(self.amplitudes[..., None] * terms, axis=-2)
-        b, h = fields[:, 0], fields[:, 1]
-        b /= (np.sum(b * speed, axis=-1) / np.sum(speed, axis=-1))[:, None]
-        return b, h
-
-
-def material_fields(configs: Sequence[Config], labels: Array, speed: Array
-                    ) -> tuple[Array, Array]:
-    """b = B/<B> and a H~ at the labels of K configurations (:class:`MaterialFields`)."""
-    return MaterialFields.of(configs).at(labels, speed)
 
 
 @dataclass(frozen=True)
@@ -339,6 +300,22 @@ def _positions_at(xs: Array, alpha: Array) -> Array:
                            interpolate_periodic(xs[..., n:], alpha)], axis=-1)
 
 
+def _spectrum_turns_up(xs: Array, length: Array, floor: float) -> NDArray[np.bool_]:
+    """Whether each curve's Fourier spectrum turns up at its end, (K,): the largest
+    coefficient of z = x + iy among the wavenumbers 7N/16 <= |k| < N/2 exceeds the largest
+    among 3N/8 <= |k| < 7N/16 and ``floor`` times the radius L / 2 pi. The coefficients of a
+    curve that N resolves decay to the end of the spectrum; wrinkles that N cannot hold pile
+    up there strain units before the area drifts, and below ``floor`` the tail is too small
+    to cost accuracy (round-off is flat, not decaying)."""
+    n = xs.shape[-1] // 2
+    c = np.abs(np.fft.fft(xs[..., :n] + 1j * xs[..., n:], axis=-1))[..., : n // 2] / n
+    c = np.maximum(c, np.abs(np.fft.fft(xs[..., :n] - 1j * xs[..., n:], axis=-1))[
+        ..., : n // 2] / n)  # the negative wavenumbers: conj(z)'s positive ones
+    top = c[..., 7 * n // 16:].max(axis=-1)
+    below = c[..., 3 * n // 8: 7 * n // 16].max(axis=-1)
+    return (top > below) & (top > floor * length / (2.0 * np.pi))
+
+
 def _labels_at(labels: Array, alpha: Array) -> Array:
     """Material labels (..., N) at the parameter values alpha: their periodic part
     label - alpha is interpolated."""
@@ -370,6 +347,13 @@ def _reparametrize(history: list[Array], labels: Array) -> tuple[list[Array], Ar
             new_hist[level][i] = _positions_at(h[i], a_new)
         new_labels[i] = _labels_at(labels[i], a_new)
     return new_hist, new_labels
+
+
+def ensemble_key(config: Config) -> tuple[Any, ...]:
+    """What configurations must share to advance in one batched step: the numerics named
+    in SHARED_NUMERICS, the flow and the output."""
+    num = tuple(getattr(config.numerics, name) for name in SHARED_NUMERICS)
+    return (*num, config.physics.flow, config.physics.channel_width, config.output)
 
 
 def _check_ensemble(configs: Sequence[Config]) -> None:
@@ -450,7 +434,8 @@ def _run(
                        multiplier=np.zeros((k, n)), solved=np.ones(k, dtype=bool),
                        phase=[np.zeros(k), np.zeros(k)], slide=np.zeros(k),
                        reference_area=area0.copy(), reference_length=length0.copy(),
-                       reference_time=0.0)
+                       reference_time=0.0, unresolved=np.full(k, np.nan),
+                       settled=1.0)
         state.frames.add(0.0, x0, np.full((k, n), np.nan), labels0, 0.0, 0, 0)  # no tension
     frames = state.frames
     physics = physics_for(state.labels, state.stretch)
@@ -481,6 +466,7 @@ def _run(
         state.area_prev, state.length_prev = area_and_length(state.history[0])
         state.reference_area, state.reference_length = state.area_prev, state.length_prev
         state.reference_time = t
+        state.settled = t + 1.0
         state.floor, state.stalls, state.rejected_error, state.probe = 0.0, 0, 0.0, 0.0
         frames.upsample(n)
         sliding = sliding_labels(n)
@@ -566,18 +552,22 @@ def _run(
         error = float(drift.max(where=live & ~failed, initial=0.0))
         return error, bool(failed.any()), area, length
 
-    def outgrown(t: float, area: Array, length: Array) -> bool:
-        """Whether a running membrane drifted, since the start of the current strain unit
-        (or the last refinement), by more than twice what the tolerance allows per unit:
-        the step controller keeps the time error within that, so the rest is spatial.
-        Never in the first unit: the start-up relaxation of an initial shape that N does
-        not resolve (the R_A 0.6 dumbbell) smooths that shape, it does not outgrow N."""
-        if state.reference_time < 1.0:
-            return False
+    def outgrown(t: float, area: Array, length: Array) -> NDArray[np.bool_]:
+        """Which running membranes outgrew N, (K,): the spectrum turns up at its end
+        (:func:`_spectrum_turns_up`, above the tolerance), or it drifted, since the start
+        of the current strain unit (or the last refinement), by more than twice what the
+        tolerance allows per unit (the step controller keeps the time error within that,
+        so the rest is spatial). Never in the first unit, nor in the unit after a
+        refinement: the relaxation of a shape that N does not resolve (the R_A 0.6 dumbbell
+        at the start, the interpolated shape after a refinement) smooths that shape, it
+        does not outgrow N."""
+        if t < state.settled:
+            return np.zeros(k, dtype=bool)
         live = running()
         drift = np.maximum(np.abs(area / state.reference_area - 1.0),
                            np.abs(length / state.reference_length - 1.0))
-        return bool((live & (drift > 2.0 * control.tolerance)).any())
+        tail = _spectrum_turns_up(state.history[0], length, control.tolerance)
+        return live & ((drift > 2.0 * control.tolerance) | tail)
 
     end = round(num.t_end / dt) << FINEST
     out_every = save_every << FINEST
@@ -620,9 +610,13 @@ def _run(
             frames.add(t, state.history[0], sigma, state.labels, state.smallest, state.step,
                        state.rejected)
             state.smallest = np.inf
-        if refining and n < allowed[-1] and outgrown(t, area, length):
+        outgrew = outgrown(t, area, length) if refining else np.zeros(k, dtype=bool)
+        if outgrew.any() and n < allowed[-1]:
             refine(t)
-        elif t >= state.reference_time + 1.0:  # a new strain unit
+        elif outgrew.any():  # at max_points: say so in the output
+            state.unresolved = np.where(outgrew & np.isnan(state.unresolved), t,
+                                        state.unresolved)
+        if t >= state.reference_time + 1.0:  # a new strain unit
             state.reference_area, state.reference_length = area, length
             state.reference_time = t
         if spatial:
@@ -655,10 +649,18 @@ def _run(
     extra = {name: xr.DataArray(np.array(values, dtype=float),
                                 attrs={"long_name": long_name, "units": "1"})
              for name, (values, long_name) in series.items()}
-    return [trajectory(configs[i], frames.time, [p[i] for p in frames.positions],
-                       [s[i] for s in frames.tension], [lab[i] for lab in frames.labels],
-                       state.status[i], state.stopped[i], extra=extra)
-            for i in range(k)]
+    out = [membrane_trajectory(configs[i], frames.time, [p[i] for p in frames.positions],
+                               [s[i] for s in frames.tension], [lab[i] for lab in frames.labels],
+                               state.status[i], state.stopped[i], extra=extra)
+           for i in range(k)]
+    for ds, since in zip(out, state.unresolved, strict=True):
+        if np.isfinite(since):
+            ds.attrs["unresolved_from"] = float(since)
+            ds.attrs["unresolved"] = (
+                f"from t = {since:.4g} the membrane outgrew N = {n} (numerics.max_points): "
+                f"its spectrum turned up at its end or its area or length drifted beyond "
+                f"the tolerance; a larger max_points resolves it")
+    return out
 
 
 def run_bim(
@@ -669,77 +671,3 @@ def run_bim(
 ) -> xr.Dataset:
     """One vesicle: an ensemble of one."""
     return run_bim_ensemble([config], progress, checkpoint, resume)[0]
-
-
-def _radius_modes(curve: Curve, n_modes: int) -> tuple[Array, Array]:
-    """Shape modes per frame; NaN for a frame that is not star-shaped about its centroid."""
-    try:
-        return curve.radius_modes(n_modes)
-    except DegenerateShapeError:
-        a = np.full((curve.x.shape[0], n_modes + 1), np.nan)
-        b = a.copy()
-        for j in range(curve.x.shape[0]):
-            with contextlib.suppress(DegenerateShapeError):
-                a[j], b[j] = Curve.from_points(curve.x[j], curve.y[j]).radius_modes(n_modes)
-        return a, b
-
-
-def _marked_point(pos: Array, labels: Array, cx: Array, cy: Array) -> Array:
-    """Polar angle of the material point with label 0 (mod 2 pi), unwrapped in time.
-
-    Linear between the two points whose labels bracket it; while the points are material
-    this is simply the point that started at polar angle 0.
-    """
-    n = labels.shape[-1]
-    frame = np.arange(labels.shape[0])
-    folded = np.mod(labels + np.pi, 2 * np.pi) - np.pi
-    i = np.argmin(np.abs(folded), axis=-1)
-    near = folded[frame, i]
-    i2 = np.where(near < 0, (i + 1) % n, (i - 1) % n)
-    gap = np.mod(folded[frame, i2] - near + np.pi, 2 * np.pi) - np.pi
-    ratio = np.divide(-near, gap, out=np.zeros_like(gap), where=(near != 0.0) & (gap != 0.0))
-    w = np.clip(ratio, 0.0, 1.0)
-    x = (1 - w) * pos[frame, i] + w * pos[frame, i2]
-    y = (1 - w) * pos[frame, n + i] + w * pos[frame, n + i2]
-    phase = np.arctan2(y - cy, x - cx)
-    return np.unwrap(phase)
-
-
-def trajectory(config: Config, time: Sequence[float], positions: Sequence[Array],
-               tension: Sequence[Array], labels: Sequence[Array], status: str,
-               stopped: int = -1, engine: str = "bim",
-               extra: dict[str, xr.DataArray] | None = None) -> xr.Dataset:
-    """The Trajectory of saved frames: stacked positions (2N,), tension and material labels
-    (N,) each, and ``extra`` (time,) series; frames from ``stopped`` on (if >= 0) are
-    dropped."""
-    end = len(time) if stopped < 0 else stopped
-    pos = np.stack(positions[:end])
-    labs = np.stack(labels[:end])
-    n = pos.shape[-1] // 2
-    curve = Curve.from_points(pos[:, :n], pos[:, n:])
-    n_modes = min(16, n // 2 - 1)
-    a, b = _radius_modes(curve, n_modes)
-    cx, cy = curve.centroid
-    nt = pos.shape[0]
-    bending, curvature = material_fields([config] * nt, labs, curve.speed)
-    return make_trajectory(
-        np.array(time[:end]),
-        x=pos[:, :n],
-        y=pos[:, n:],
-        bending=bending,
-        spontaneous_curvature=curvature,
-        tension=np.stack(tension[:end]),
-        area=curve.area,
-        length=curve.length,
-        reduced_area=curve.reduced_area,
-        inclination_angle=unwrap_inclination(curve.inclination_angle()),
-        deformation=curve.deformation(),
-        material_phase=_marked_point(pos, labs, cx, cy),
-        modes=np.arange(n_modes + 1),
-        a=a,
-        b=b,
-        config_toml=config.to_toml(),
-        engine=engine,
-        status=status,
-        extra={name: v[:end] for name, v in (extra or {}).items()},
-    )

@@ -22,15 +22,16 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from ...geometry import DENSE_DERIVATIVES_MAX, Curve
 from ...membrane import MembraneOperators, differentiation_matrix, membrane_operators
+from ...stokes import interface_operator, single_layer_matrix
 from .flows import background_velocity
 from .krylov import FrozenLU, KrylovResult, apply_system, gmres
-from .potentials import double_layer_matrix, single_layer_matrix
 from .timestepping import Coefficients
 
 Array = NDArray[np.float64]
@@ -196,10 +197,18 @@ class LinearSolver:
     in ``maxiter`` (then the step is solved again with fresh factors, in one iteration).
     """
 
-    method: str = "gmres"
+    method: Literal["gmres", "direct"] = "gmres"
     tol: float = 1e-12
     renew_after: int = 8
     maxiter: int = 30
+
+    def __post_init__(self) -> None:
+        if self.method not in ("gmres", "direct"):
+            raise ValueError(f"LinearSolver.method: 'gmres' or 'direct', got {self.method!r}")
+        if not 0.0 < self.tol < 1.0:
+            raise ValueError(f"LinearSolver.tol: a relative residual in (0, 1), got {self.tol}")
+        if self.renew_after < 1 or self.maxiter < 1:
+            raise ValueError("LinearSolver.renew_after and maxiter: at least 1")
 
 
 def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float,
@@ -267,13 +276,9 @@ def assemble(coef: Coefficients, history: list[Array], physics: Physics, dt: flo
     xs = coef.combine(coef.extrapolation, history)
     curve = curve_of(xs)
     n = xs.shape[-1] // 2
-    lam = np.asarray(physics.viscosity_ratio, dtype=float).reshape(-1)
     single = single_layer_matrix(curve)
     ops = membrane_operators(curve, physics.bending, physics.curvature, physics.capillary)
-    a_op = None
-    if not (lam == 1.0).all():
-        a_op = (0.5 * (1.0 + lam))[:, None, None] * _identity(2 * n) - (1.0 - lam)[
-            :, None, None] * double_layer_matrix(curve)
+    a_op = interface_operator(curve, physics.viscosity_ratio)
     ux, uy = background_velocity(physics.flow, xs[:, :n], xs[:, n:], physics.width)
     hist = coef.combine(coef.explicit, history)
     rhs = np.empty((xs.shape[0], 3 * n))

@@ -1,7 +1,8 @@
 """The zero contour of a jet level set, as points on the curve.
 
-Status: a building block of the Eulerian engine (docs/levelset.md), for its Trajectory
-output: the interface resampled at N points, as the boundary-integral engine writes it.
+The level-set engine samples its membrane with it at every step (docs/levelset.md, One
+step, item 1), and writes these points to its Trajectory as the boundary-integral engine
+writes its own.
 
 The contour is found on the bicubic Hermite interpolant H of the jet (:mod:`.jet`): rays
 from an interior point (the centroid of the cells where phi < 0) at N equispaced polar

@@ -53,7 +53,7 @@ from scipy.linalg import lu_factor, lu_solve
 
 from ...geometry import Curve
 from ...membrane import membrane_operators
-from ..bim.potentials import double_layer_matrix, single_layer_matrix
+from ...stokes import interface_operator, single_layer_matrix
 from .fluid import FlowSolver, FlowState, step_of
 from .krylov import relaxed_gmres
 from .surface_force import SurfaceForce
@@ -74,12 +74,10 @@ class CoupledResult:
 def _mobility(curve: Curve, viscosity_ratio: float) -> Array:
     """The free-space membrane mobility A^-1 S of the boundary-integral engine (2N, 2N)."""
     single = single_layer_matrix(curve)[0]
-    if viscosity_ratio == 1.0:
+    a_op = interface_operator(curve, viscosity_ratio)
+    if a_op is None:
         return single
-    n = curve.n_points
-    a_op = (0.5 * (1.0 + viscosity_ratio) * np.eye(2 * n)
-            - (1.0 - viscosity_ratio) * double_layer_matrix(curve)[0])
-    return np.asarray(np.linalg.solve(a_op, single), dtype=np.float64)
+    return np.asarray(np.linalg.solve(a_op[0], single), dtype=np.float64)
 
 
 def slide_remover(curve: Curve) -> Array:

@@ -1,6 +1,6 @@
 """The material label carried on the grid, and its extension off the interface.
 
-Status: a building block of the Eulerian engine (docs/levelset.md).
+The level-set engine carries its membrane's material labels with it (docs/levelset.md).
 
 The boundary-integral engine evaluates B/<B> and a H~ at a membrane point from its label
 theta0, the point's polar angle at t = 0. The Eulerian engine carries the same label as

@@ -1,6 +1,7 @@
 """Reinitialisation of a jet level set to the signed distance, by closest points.
 
-Status: a building block of the Eulerian engine (docs/levelset.md).
+The level-set engine resets its level set with it every ``levelset.reinit_every`` steps
+(docs/levelset.md).
 
 Transport keeps the zero set but not the distance property; a bending force computed from
 a level set far from a distance function is inaccurate. The zero set of the Hermite

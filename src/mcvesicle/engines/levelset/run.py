@@ -52,8 +52,8 @@ from ...config import Config
 from ...errors import DegenerateShapeError
 from ...geometry import Curve, interpolate_periodic, resample_equal_arclength
 from ...initial import initial_points
-from ...io import CheckpointError, load_arrays, save_arrays_atomically
-from ..bim.run import material_fields, trajectory
+from ...io import CheckpointError, load_arrays, membrane_trajectory, save_arrays_atomically
+from ...membrane import material_fields
 from .contour import zero_contour
 from .coupling import coupled_step
 from .fluid import FlowSolver, FlowState, Grid, velocity_at
@@ -345,8 +345,8 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
 
 
 def _trajectory(config: Config, setup: _Setup, frames: _Frames, status: str) -> xr.Dataset:
-    ds = trajectory(config, frames.time, frames.positions, frames.tension, frames.labels,
-                    status, engine="levelset")
+    ds = membrane_trajectory(config, frames.time, frames.positions, frames.tension,
+                             frames.labels, status, engine="levelset")
     ds["area_correction"] = ("time", np.array(frames.correction))
     ds["area_correction"].attrs["long_name"] = (
         "area added by the global area correction since the previous frame")

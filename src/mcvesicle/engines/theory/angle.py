@@ -2,7 +2,7 @@
 
 With the shape in mode 2 only, (a^_2, b^_2) = delta (cos 2 phi, sin 2 phi) with
 delta = eps Q, and a mode-2 forcing advected with the mean tangential velocity, the modal
-system reduces exactly to (labels ``eqn:phitO1M=2``, ``po2``, in strain time tau)
+system reduces exactly to (eq. (4.39) ``eqn:phitO1M=2``, eq. (4.40) ``po2``, in strain time tau)
 
     d phi / d tau = (1/mu) [cos(2 phi) + k sin(2 phi + tau + psi)],   mu = 2 (1 + lam) delta,
 
@@ -14,10 +14,11 @@ beta = 1/(2 (1 + lam) Q). ``prefactor="paper"`` keeps the printed one.
 Every asymptotic solution of the paper depends on eps and beta only through mu and k, so
 they are written here in those split-free terms:
 
-* small k (label ``posol``): phi = pi/4 + (k/2) cos tau;
-* large k (the expansion after ``posol``): phi = pi/2 - tau/2 - (2 cos tau - mu)/(4 k);
-* near k = 1 (labels ``po_left``, ``po_right``, ``PARAM``, appendix F), with
-  s = (tau - 3 pi/2)/sqrt(mu) and Y = sqrt(eps) Upsilon = sqrt(pi mu) (1 - 4 (k-1)/mu)/8,
+* small k (eq. (4.41) ``posol``): phi = pi/4 + (k/2) cos tau;
+* large k (the expansion after eq. (4.41) ``posol``): phi = pi/2 - tau/2 - (2 cos tau - mu)/(4 k);
+* near k = 1 (eq. (4.50) ``po_left``, eq. (4.51) ``po_right``, eq. (4.49) ``PARAM``,
+  appendix F), with s = (tau - 3 pi/2)/sqrt(mu) and
+  Y = sqrt(eps) Upsilon = sqrt(pi mu) (1 - 4 (k-1)/mu)/8,
   phi = 3 pi/8 - tau/4 + Y erfcx(-s)                                  (tau <= 3 pi/2),
   phi = 3 pi/8 - tau/4 + atan(tan(2 Y) exp(s^2)) - Y erfcx(s)           (tau >= 3 pi/2),
   continued periodically (period 2 pi, with a shift of -pi per period when tumbling);
@@ -86,7 +87,7 @@ def small_k_solution(
 ) -> Array:
     """Periodic solution as k -> 0.
 
-    ``paper``: pi/4 + (k/2) cos tau (label ``posol``, error O(k^2, mu k));
+    ``paper``: pi/4 + (k/2) cos tau (eq. (4.41) ``posol``, error O(k^2, mu k));
     ``linear``: the exact periodic solution of the equation linearised in k,
     pi/4 + k (2 cos tau + mu sin tau)/(4 + mu^2) (error O(k^2) at any mu).
     """
@@ -114,8 +115,8 @@ def composite_solution(tau: ArrayLike, mu: float, k: float) -> Array:
     """Matched-asymptotic composite solution for k = 1 + O(mu) (labels po_left, po_right).
 
     Valid away from the initial layer tau = O(mu). The exponential of the inner solution is
-    exp(s^2) with s = (tau - 3 pi/2)/sqrt(mu); the paper's ``po_right`` prints exp(s sqrt(mu)
-    /mu) without the square (erratum E4).
+    exp(s^2) with s = (tau - 3 pi/2)/sqrt(mu); the paper's eq. (4.51) ``po_right`` prints
+    exp(s sqrt(mu) /mu) without the square (erratum E4).
     """
     tau = np.asarray(tau, dtype=float)
     y = np.sqrt(np.pi * mu) * (1.0 - 4.0 * (k - 1.0) / mu) / 8.0

@@ -1,21 +1,21 @@
 """The reduced-order Fourier-mode system of the paper, in physical (eps-free) variables.
 
 The paper writes r/a = 1 + eps*rho, rho = sum a_n cos(n theta) + b_n sin(n theta), and
-evolves a_n, b_n in t_paper (labels ``eqn:angen``, ``eqn:bngen``). With the physical
+evolves a_n, b_n in t_paper (eq. (2.23) ``eqn:angen``, eq. (2.24) ``eqn:bngen``). With the physical
 amplitudes a^_n = eps a_n, material variations c^_n = eps c_n (bending, B/<B> = 1 + kappa^)
 and e^_n = eps e_n (spontaneous curvature), Ca = eps C and strain time tau = eps t_paper,
 eps drops out exactly:
 
     d a^_n/d tau = -2 n A_n,            A_n = (alpha_n a^_n + g^c_n) / (4 (1 + lam) Ca),
     d b^_n/d tau = delta_n2/(1 + lam) - 2 n B_n,  B_n = (alpha_n b^_n + g^d_n) / (4 (1+lam) Ca),
-    alpha_n = Ca P + n^2 - 1                                               (``eq:alphan``),
+    alpha_n = Ca P + n^2 - 1                                       (eq. (2.18) ``eq:alphan``),
 
-with the material forcing g_n = (1 - H0)(c^_n, d^_n) - (e^_n, f^_n) (label ``eqn:JnKn``).
-The mean tension P (the paper's P_0, ``eqn:pressure``) is the Lagrange multiplier that
+with the material forcing g_n = (1 - H0)(c^_n, d^_n) - (e^_n, f^_n) (eq. (2.17) ``eqn:JnKn``).
+The mean tension P (the paper's P_0, eq. (2.19) ``eqn:pressure``) is the Lagrange multiplier that
 keeps the area form sum_n (n^2-1)(a^_n^2 + b^_n^2) = 2 (1 - R_A) constant:
 
     P = [6 b^_2 - Ca^-1 sum_n n (n^2-1) C_n] / sum_n n (n^2-1) (a^_n^2 + b^_n^2),
-    C_n = (n^2 - 1)(a^_n^2 + b^_n^2) + a^_n g^c_n + b^_n g^d_n                 (``eqcn``).
+    C_n = (n^2 - 1)(a^_n^2 + b^_n^2) + a^_n g^c_n + b^_n g^d_n         (eq. (2.20) ``eqcn``).
 
 The paper prints the weights n(2n^2 - 1) and 14 b_2 instead (``closure="paper"``), which
 keeps sum (2n^2 - 1)(a_n^2 + b_n^2) constant: the same when only mode 2 is active, wrong
@@ -23,7 +23,7 @@ otherwise (docs/errata.md, erratum E1).
 
 Mode n = 1 is a translation and stays frozen. The material rides on the membrane with the
 mean tangential velocity -1/2 (the paper's approximation, ``advection="mean"``), or with
-the full leading-order tangential velocity (``eqn:us``, ``advection="full"``):
+the full leading-order tangential velocity (eq. (2.16) ``eqn:us``, ``advection="full"``):
 
     u_s(theta) = -1/2 + cos(2 theta)/(2 (1 + lam)) - 2 sum_n (B_n cos n theta - A_n sin n theta),
 
@@ -141,7 +141,7 @@ class ModalSystem:
         return float((drive * b[0] - np.dot(w, cn) / ca) / np.dot(w, amp2))  # b[0] is mode 2
 
     def velocity_modes(self, y: Array, tau: float) -> tuple[Array, Array, float]:
-        """(A_n, B_n, P) of labels ``eqn:JnKn`` and ``eqn:pressure`` at state y."""
+        """(A_n, B_n, P) of eq. (2.17) ``eqn:JnKn`` and eq. (2.19) ``eqn:pressure`` at state y."""
         a, b = self.split(y)
         gc, gd = self.forcing(tau, y)
         p = self.tension(a, b, gc, gd)

@@ -18,7 +18,7 @@ Progress = Callable[[float], None]
 
 
 def material_forcing(config: Config) -> Callable[[Array], Array]:
-    """g0(theta0) = (1 - H0) kappa^(theta0) - zeta^(theta0) (label ``eqn:JnKn``)."""
+    """g0(theta0) = (1 - H0) kappa^(theta0) - zeta^(theta0) (eq. (2.17) ``eqn:JnKn``)."""
     mem = config.membrane
     h0 = mem.spontaneous_curvature.mean
 

@@ -15,12 +15,13 @@ from ...parameters import deformation_amplitude
 
 
 def steady_deformation(reduced_area: float) -> float:
-    """Taylor deformation D = delta + O(eps^3) (``eqn:rstwoeqRA``, ``eqn:TaylorDeformConstB``)."""
+    """Taylor deformation D = delta + O(eps^3) (eq. (3.25) ``eqn:rstwoeqRA``, eq. (3.31)
+    ``eqn:TaylorDeformConstB``)."""
     return deformation_amplitude(reduced_area)
 
 
 def steady_inclination(reduced_area: float, viscosity_ratio: float) -> float:
-    """phi = pi/4 - (1 + lam) sqrt((1 - R_A)/6) + O(eps^2) (label ``phieq``)."""
+    """phi = pi/4 - (1 + lam) sqrt((1 - R_A)/6) + O(eps^2) (eq. (3.33) ``phieq``)."""
     return np.pi / 4 - (1.0 + viscosity_ratio) * np.sqrt((1.0 - reduced_area) / 6.0)
 
 
@@ -41,7 +42,7 @@ class SecondOrderShape:
 def second_order_shape(
     reduced_area: float, viscosity_ratio: float, capillary: float
 ) -> SecondOrderShape:
-    """Label ``eqn:rhotwoeq`` with d = delta (b~_2/C = delta/Ca is split-free):
+    """Eq. (3.27) ``eqn:rhotwoeq`` with d = delta (b~_2/C = delta/Ca is split-free):
 
     a0 = -d^2,  a2 = (1 + lam) d^2,  a4 = -(3/4) d^2 (1 + 7 d/Ca) / (1 + 12 d/Ca).
     """
@@ -52,7 +53,7 @@ def second_order_shape(
 
 
 def critical_viscosity_ratio(reduced_area: float) -> float:
-    """lam_c = pi sqrt(3) / (2 sqrt(2) sqrt(1 - R_A)) - 1, where ``phieq`` reaches zero.
+    """lam_c = pi sqrt(3) / (2 sqrt(2) sqrt(1 - R_A)) - 1, where eq. (3.33) ``phieq`` reaches zero.
 
     This extrapolates an O(eps) formula to lam = O(1/eps); see docs/theory.md.
     """
@@ -60,13 +61,13 @@ def critical_viscosity_ratio(reduced_area: float) -> float:
 
 
 def deformation_from_modes(a2: float, b2: float, a2_2: float = 0.0, b2_2: float = 0.0) -> float:
-    """Label ``eqn:TaylorDeform`` in physical amplitudes (first and second order)."""
+    """Eq. (3.30) ``eqn:TaylorDeform`` in physical amplitudes (first and second order)."""
     r = np.hypot(a2, b2)
     return float(r + (a2_2 * a2 + b2_2 * b2) / r)
 
 
 def inclination_from_modes(a2: float, b2: float, a2_2: float = 0.0, b2_2: float = 0.0) -> float:
-    """Label ``eqn:incAngle``: arctan((-a2 + |.|)/b2) + (b2^(2) a2 - a2^(2) b2)/(2 |.|^2)."""
+    """Eq. (3.32) ``eqn:incAngle``: arctan((-a2 + |.|)/b2) + (b2^(2) a2 - a2^(2) b2)/(2 |.|^2)."""
     r2 = a2**2 + b2**2
     return float(0.5 * np.arctan2(b2, a2) + (b2_2 * a2 - a2_2 * b2) / (2.0 * r2))
 
@@ -100,7 +101,7 @@ def periodic_state(
 ) -> PeriodicState:
     """Exact periodic state for forcing g^c - i g^d = forcing * exp(i M tau / 2), M >= 3.
 
-    The paper's quasi-steady form (label ``eqn:ambmnot2``) is its limit Ca -> 0 with
+    The paper's quasi-steady form (eq. (4.52) ``eqn:ambmnot2``) is its limit Ca -> 0 with
     b^_2 = delta; here the mode-M response takes its share of the area form.
     """
     if mode < 3:

@@ -1,4 +1,6 @@
-"""Stokes single- and double-layer potentials on a closed curve, spectrally accurate.
+"""Free-space Stokes single- and double-layer potentials on closed curves, spectrally
+accurate: the operators the boundary-integral engine solves with and the level-set engine
+preconditions with.
 
 Setting. The curve Gamma is sampled at N points (N even) equispaced in a periodic parameter
 ``alpha_j = 2 pi j / N`` and traversed counter-clockwise, so that ``Curve.normal``
@@ -17,7 +19,7 @@ there, with diagonal limit ``-(H / (2 pi)) t t^T`` (expand ``r = -X' d + X'' d^2
 source, d = alpha_y - alpha_x: ``r . n_y = (X'' . n) d^2 / 2 = -H s'^2 d^2 / 2`` and
 ``r r^T / rho^4 = t t^T / (s'^2 d^2)``).
 
-Sign conventions and jump relations (all verified in ``tests/test_bim_potentials.py``):
+Sign conventions and jump relations (all verified in ``tests/test_stokes.py``):
 
 * ``f`` is the force per unit length that the membrane exerts on the fluid, i.e. minus the
   jump of the fluid traction: ``f = sigma_in n - sigma_out n``. For a drop with tension gamma
@@ -58,7 +60,7 @@ import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from mcvesicle.geometry import Curve
+from .geometry import Curve
 
 Array = NDArray[np.float64]
 
@@ -68,6 +70,7 @@ __all__ = [
     "double_layer_matrix",
     "evaluate_double_layer_off",
     "evaluate_single_layer_off",
+    "interface_operator",
     "kress_weights",
     "single_layer_matrix",
     "split_components",
@@ -205,6 +208,25 @@ def _double_layer_kernel(x: Array, y: Array, dx: Array, dy: Array, speed: Array,
                 out[c, i, j] = w * rx * rx
                 out[c, i, n + j] = out[c, n + i, j] = w * rx * ry
                 out[c, n + i, n + j] = w * ry * ry
+
+
+@lru_cache(maxsize=64)
+def _identity(n: int) -> Array:
+    eye = np.eye(n)
+    eye.setflags(write=False)
+    return eye
+
+
+def interface_operator(curve: Curve, viscosity_ratio: ArrayLike) -> Array | None:
+    """A = ((1 + lam)/2) I - (1 - lam) D, (K, 2N, 2N), of the interface equation
+    A u = u_inf + S[f] (the module docstring) for viscosity ratios lam (K,); None when every
+    lam is 1, where A = I."""
+    lam = np.asarray(viscosity_ratio, dtype=float).reshape(-1)
+    if (lam == 1.0).all():
+        return None
+    n2 = 2 * curve.n_points
+    return np.asarray((0.5 * (1.0 + lam))[:, None, None] * _identity(n2) - (1.0 - lam)[
+        :, None, None] * double_layer_matrix(curve), dtype=np.float64)
 
 
 def _matvec(matrix: Array, q: ArrayLike) -> Array:

@@ -1,4 +1,4 @@
-"""Stokes layer potentials of the boundary-integral engine: quadrature, signs, jump relations."""
+"""Free-space Stokes layer potentials: quadrature, signs, jump relations."""
 
 from __future__ import annotations
 
@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 from scipy.integrate import quad
 
-from mcvesicle.engines.bim.potentials import (
+from mcvesicle.geometry import Curve
+from mcvesicle.stokes import (
     apply_double_layer,
     apply_single_layer,
     double_layer_matrix,
@@ -20,7 +21,6 @@ from mcvesicle.engines.bim.potentials import (
     split_components,
     stack_components,
 )
-from mcvesicle.geometry import Curve
 
 LEVELS = (8, 16, 32, 64)
 
