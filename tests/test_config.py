@@ -378,6 +378,11 @@ def test_replace_paper_keys_of_a_paper_file() -> None:
     assert new.numerics.t_end == 1.0
     assert new.replace({"paper.kappa_bar_over_C": 0.8, "numerics.t_end": config.numerics.t_end}
                        ) == config
+    later = config.replace({"numerics.t_end": 1.0}).replace({"paper.M": 4})  # kept through
+    assert later.membrane.bending[0].mode == 4 and later.numerics.t_end == 1.0
+    with pytest.raises(ConfigError) as info:
+        config.replace({"physics.capillary": 0.02}).replace({"paper.M": 4})
+    assert_one_line(info.value, "paper.M", "no [paper] table")
     with pytest.raises(ConfigError) as info:
         parse_config(BASE).replace({"paper.M": 4})
     assert_one_line(info.value, "paper.M", "no [paper] table")

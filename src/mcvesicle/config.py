@@ -491,7 +491,11 @@ class Config(BaseModel):
             for key in head:
                 node = node.setdefault(key, {})
             node[last] = value
-        return parse_config(data)
+        config = parse_config(data)
+        tops = {key.split(".", 1)[0] for key in updates}
+        if self._paper is not None and not tops & {"paper", "physics", "membrane"}:
+            config._paper = dict(self._paper)  # still what the [paper] table expands to
+        return config
 
 
 def _keys(model: str, loc: tuple[int | str, ...]) -> list[str]:

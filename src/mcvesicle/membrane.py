@@ -1,4 +1,9 @@
-"""Elastic membrane forces with variable bending stiffness and spontaneous curvature.
+"""The membrane: its material fields and its elastic forces with variable bending stiffness
+and spontaneous curvature.
+
+:class:`MaterialFields` evaluates b = B/<B> and a H~ at the material labels of the points
+(the configuration's Fourier tables, for a whole ensemble at once); the rest of this module
+builds the force those fields exert.
 
 The force per unit length that the membrane exerts on the surrounding fluid is the paper's
 eq. (2.12) ``eq:elastictraction``, made dimensionless with stresses mu_out * shear_rate and
