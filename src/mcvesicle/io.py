@@ -40,6 +40,7 @@ __all__ = [
     "SCALAR_VARIABLES",
     "VARIABLE_ATTRS",
     "CheckpointError",
+    "DamagedCheckpoint",
     "TrajectoryError",
     "is_complete",
     "load_arrays",
@@ -111,6 +112,10 @@ class TrajectoryError(McvesicleError, ValueError):
 
 class CheckpointError(McvesicleError, ValueError):
     """A checkpoint that cannot be read (damaged, truncated) or belongs to another run."""
+
+
+class DamagedCheckpoint(CheckpointError):
+    """A checkpoint that cannot be read whole (cut short, not an archive)."""
 
 
 def _package_version() -> str:
@@ -364,12 +369,12 @@ def save_arrays_atomically(path: str | os.PathLike[str], **arrays: Any) -> Path:
 
 def load_arrays(path: str | os.PathLike[str]) -> dict[str, np.ndarray]:
     """Every array of a file :func:`save_arrays_atomically` wrote, read in full;
-    :class:`CheckpointError` (one line naming the file) if it cannot be read whole."""
+    :class:`DamagedCheckpoint` (one line naming the file) if it cannot be read whole."""
     try:
         with np.load(path, allow_pickle=False) as data:
             return {name: data[name] for name in data.files}
     except (OSError, ValueError, EOFError, zipfile.BadZipFile) as err:
-        raise CheckpointError(f"checkpoint {path} is damaged ({_one_line(err)})") from None
+        raise DamagedCheckpoint(f"checkpoint {path} is damaged ({_one_line(err)})") from None
 
 
 def _write_atomically(path: str | os.PathLike[str], write: Callable[[Path], object],

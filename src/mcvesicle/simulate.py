@@ -43,15 +43,18 @@ def run(
     >>> ds.attrs["status"], ds.sizes["point"], [float(t) for t in ds["time"][-2:]]
     ('complete', 64, [0.04, 0.05])
     """
-    if resume and checkpoint is not None and checkpoint.is_file():
-        from .io import CheckpointError, load_arrays
+    from .io import DamagedCheckpoint
 
-        try:
-            load_arrays(checkpoint)
-        except CheckpointError as err:
-            if notify is not None:
-                notify(f"{err}: starting from t = 0")
-            resume = False
+    try:
+        return _run_engine(config, progress, checkpoint, resume)
+    except DamagedCheckpoint as err:  # raised by the load, before any step
+        if notify is not None:
+            notify(f"{err}: starting from t = 0")
+        return _run_engine(config, progress, checkpoint, False)
+
+
+def _run_engine(config: Config, progress: Progress | None, checkpoint: Path | None,
+                resume: bool) -> xr.Dataset:
     if config.engine == "theory":
         from .engines.theory import run_theory
 

@@ -308,9 +308,9 @@ def _spectrum_turns_up(xs: Array, length: Array, floor: float) -> NDArray[np.boo
     up there strain units before the area drifts, and below ``floor`` the tail is too small
     to cost accuracy (round-off is flat, not decaying)."""
     n = xs.shape[-1] // 2
-    c = np.abs(np.fft.fft(xs[..., :n] + 1j * xs[..., n:], axis=-1))[..., : n // 2] / n
-    c = np.maximum(c, np.abs(np.fft.fft(xs[..., :n] - 1j * xs[..., n:], axis=-1))[
-        ..., : n // 2] / n)  # the negative wavenumbers: conj(z)'s positive ones
+    full = np.abs(np.fft.fft(xs[..., :n] + 1j * xs[..., n:], axis=-1)) / n
+    # |c_k| and |c_-k| for k = 0 .. N/2 - 1 (c_-k sits at index N - k)
+    c = np.maximum(full[..., : n // 2], np.roll(full[..., ::-1], 1, axis=-1)[..., : n // 2])
     top = c[..., 7 * n // 16:].max(axis=-1)
     below = c[..., 3 * n // 8: 7 * n // 16].max(axis=-1)
     return (top > below) & (top > floor * length / (2.0 * np.pi))
