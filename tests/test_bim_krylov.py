@@ -9,7 +9,7 @@ from mcvesicle.config import parse_config
 from mcvesicle.engines.bim import solver
 from mcvesicle.engines.bim.krylov import FrozenLU
 from mcvesicle.engines.bim.run import run_bim
-from mcvesicle.engines.bim.timestepping import SBDF2
+from mcvesicle.schemes import SBDF2
 
 
 def _config(points=32, t_end=0.5, **numerics):
@@ -48,7 +48,7 @@ def test_matrix_free_product_equals_the_dense_matrix(lam):
 def test_gmres_with_stale_factors_reaches_the_direct_solution(lam):
     system, xs = _systems(lam)
     stale, _ = _systems(lam, shift=0.02)  # the points have slid along the shapes
-    frozen = FrozenLU(2, system.rhs.shape[1])
+    frozen = FrozenLU.empty(2, system.rhs.shape[1])
     key = (system.gamma0, system.dt)
     frozen.renew(stale.matrix(), key, np.ones(2, dtype=bool))
     guess = np.concatenate([xs, np.zeros((2, xs.shape[1] // 2))], axis=1)
@@ -68,7 +68,7 @@ def test_gmres_with_stale_factors_reaches_the_direct_solution(lam):
 
 def test_gmres_leaves_inactive_systems_and_reports_failure():
     system, xs = _systems()
-    frozen = FrozenLU(2, system.rhs.shape[1])
+    frozen = FrozenLU.empty(2, system.rhs.shape[1])
     frozen.renew(system.matrix(), (system.gamma0, system.dt), np.ones(2, dtype=bool))
     guess = np.concatenate([xs, np.zeros((2, xs.shape[1] // 2))], axis=1)
     result = system.gmres(frozen, guess, 1e-12, 30, np.array([False, True]))

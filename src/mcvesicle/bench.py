@@ -179,6 +179,34 @@ def cli_rows() -> list[Row]:
     return rows
 
 
+def _process_seconds(*args: str, repeat: int = 3) -> float:
+    """The best wall time of ``python args`` as a whole process."""
+    return _best_of(lambda: subprocess.run([sys.executable, *args], check=True,
+                                           capture_output=True), repeat=repeat)
+
+
+def startup_rows() -> list[Row]:
+    """What a short run costs: a one-step boundary-integral run through ``mcvesicle
+    simulate`` as a whole process, beside the imports it cannot do without (numpy and
+    scipy.linalg, xarray, which imports dask.array when dask is installed, and numba) and
+    ``mcvesicle --version``, all in the same run."""
+    from .config import parse_config
+
+    with tempfile.TemporaryDirectory() as tmp:
+        path = Path(tmp) / "one_step.toml"
+        config = parse_config({
+            "engine": "bim", "physics": {"reduced_area": 0.9, "capillary": 10.0},
+            "numerics": {"t_end": 0.01}})  # one step dt, after the start-up steps
+        path.write_text(config.to_toml(), encoding="utf-8")
+        _simulate_seconds(path, path.with_suffix(".nc"))  # compiled kernels cached
+        run = min(_simulate_seconds(path, path.with_suffix(".nc"))[0] for _ in range(3))
+    imports = _process_seconds("-c", "import scipy.linalg, xarray, dask.array, numba")
+    version = _process_seconds("-m", "mcvesicle", "--version")
+    return [("bim through the CLI, one step (t = 0.01, R_A 0.9), whole process",
+             f"{run:.2f} s", f"of which the imports numpy, scipy.linalg, xarray, dask.array "
+             f"and numba alone take {imports:.2f} s; `mcvesicle --version` {version:.2f} s")]
+
+
 def levelset_rows() -> list[Row]:
     """Time per step of the level-set engine at 64^2, 128^2 and 256^2 (R_A 0.9 in shear,
     box 8 x 8, dt 0.02), SBDF1 and SBDF2, from progress marks after the first step (start-up
@@ -225,7 +253,7 @@ def run_benchmarks(engines: tuple[str, ...] = ("theory", "bim", "levelset")) -> 
         if "theory" in engines:
             rows += theory_rows()
         if "bim" in engines:
-            rows += bim_rows() + cli_rows()
+            rows += bim_rows() + cli_rows() + startup_rows()
         if "levelset" in engines:
             from .engines.levelset import surface_force_timings
 

@@ -15,7 +15,6 @@ depend on the others in a batch (batched runs equal separate runs bitwise).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from dataclasses import dataclass
 
 import llvmlite.binding as llvm
@@ -66,7 +65,9 @@ def _lu_solve(lu_t: Array, pivots: NDArray[np.int32], b: Array, flags: NDArray[n
 
 
 @dataclass(frozen=True)
-class KrylovResult:
+class BatchedGmresResult:
+    """K systems solved together by :func:`gmres`."""
+
     solution: Array  # (K, 3N)
     iterations: NDArray[np.int64]  # (K,): iterations each system took
     converged: NDArray[np.bool_]  # (K,)
@@ -198,6 +199,7 @@ def _gmres_batch(single: Array, d_s: Array, d_alpha: Array, b: Array, inv_ca: Ar
             lu_t[k], pivots[k], rhs[k], guess[k], tol, maxiter, solution[k])
 
 
+@dataclass
 class FrozenLU:
     """LU factors (getrf) of each system matrix at the step it was last renewed.
 
@@ -205,10 +207,15 @@ class FrozenLU:
     another step (start-up, last step) changes M by O(1), so the factors are renewed.
     """
 
-    def __init__(self, k: int, n: int) -> None:
-        self.lu_t = np.zeros((k, n, n))  # per system, getrf's column-major array, transposed
-        self.pivots = np.zeros((k, n), dtype=np.int32)
-        self.keys = np.full((k, 2), np.nan)
+    lu_t: Array  # (K, n, n): per system, getrf's column-major array, transposed
+    pivots: NDArray[np.int32]  # (K, n)
+    keys: Array  # (K, 2)
+
+    @classmethod
+    def empty(cls, k: int, n: int) -> FrozenLU:
+        """No factors yet for K systems of size n: every system is stale."""
+        return cls(np.zeros((k, n, n)), np.zeros((k, n), dtype=np.int32),
+                   np.full((k, 2), np.nan))
 
     def stale(self, key: tuple[float, float]) -> NDArray[np.bool_]:
         """Systems whose factors were made for another step (or not yet at all)."""
@@ -226,19 +233,10 @@ class FrozenLU:
             self.lu_t[i] = lu.T
             self.keys[i] = key
 
-    def state(self) -> dict[str, NDArray[np.generic]]:
-        """Arrays for a checkpoint."""
-        return {"lu_t": self.lu_t, "pivots": self.pivots, "keys": self.keys}
-
-    def restore(self, data: Mapping[str, NDArray[np.generic]]) -> None:
-        self.lu_t = np.array(data["lu_t"])
-        self.pivots = np.array(data["pivots"], dtype=np.int32)
-        self.keys = np.array(data["keys"])
-
 
 def gmres(factors: tuple[Array, ...], gamma0: float, dt: float, frozen: FrozenLU,
           rhs: Array, guess: Array, tol: float, maxiter: int, active: NDArray[np.bool_]
-          ) -> KrylovResult:
+          ) -> BatchedGmresResult:
     """Solve the K systems M v = rhs by GMRES(maxiter), right-preconditioned by ``frozen``.
 
     ``factors`` = (S, D_s, D_alpha, b, 1/Ca, t_x, t_y, A or an empty array) describe M as in
@@ -253,4 +251,4 @@ def gmres(factors: tuple[Array, ...], gamma0: float, dt: float, frozen: FrozenLU
     converged = np.zeros(k, dtype=bool)
     _gmres_batch(*factors, float(gamma0), float(dt), frozen.lu_t, frozen.pivots, rhs, guess,
                  float(tol), int(maxiter), active, solution, iterations, converged)
-    return KrylovResult(solution, iterations, converged)
+    return BatchedGmresResult(solution, iterations, converged)

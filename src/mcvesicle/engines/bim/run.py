@@ -16,7 +16,7 @@ uninterrupted one.
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -27,6 +27,7 @@ from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from ...config import Config
+from ...driver import Failure, Frames, check, drive, from_arrays, to_arrays
 from ...geometry import (
     Curve,
     interpolate_periodic,
@@ -34,8 +35,9 @@ from ...geometry import (
     upsample_periodic,
 )
 from ...initial import initial_points
-from ...io import CheckpointError, load_arrays, membrane_trajectory, save_arrays_atomically
+from ...io import CheckpointError, membrane_trajectory
 from ...membrane import MaterialFields
+from ...schemes import SBDF1, scheme_for
 from .krylov import FrozenLU
 from .solver import (
     LinearSolver,
@@ -45,13 +47,15 @@ from .solver import (
     filter_positions,
     step,
 )
-from .timestepping import FINEST, SBDF1, StepControl, scheme_for
+from .timestepping import FINEST, StepControl
 
 Array = NDArray[np.float64]
 Progress = Callable[[float], None]
 
 #: Points on which the initial label is resampled in arclength for ALE points.
 FINE_LABELS = 1024
+
+_UNSOLVED = "GMRES did not reach numerics.linear_tol"
 
 #: Configuration fields that must agree across an ensemble (one batched step for all).
 SHARED_NUMERICS = ("points", "max_points", "dt", "t_end", "order", "startup", "filter",
@@ -60,10 +64,9 @@ SHARED_NUMERICS = ("points", "max_points", "dt", "t_end", "order", "startup", "f
 
 
 @dataclass
-class _Frames:
-    """Saved states: time, positions, tension, and which vesicles are still running."""
+class _Frames(Frames):
+    """Saved states: positions, tension, labels, and the step counts at each frame."""
 
-    time: list[float] = field(default_factory=list)
     positions: list[Array] = field(default_factory=list)  # (K, 2N) each
     tension: list[Array] = field(default_factory=list)  # (K, N) each
     labels: list[Array] = field(default_factory=list)  # (K, N) each: material label per point
@@ -71,17 +74,6 @@ class _Frames:
     steps: list[int] = field(default_factory=list)  # steps accepted since t = 0
     rejected: list[int] = field(default_factory=list)  # attempts rejected since t = 0
     points: list[int] = field(default_factory=list)  # N of the run at the frame
-
-    def add(self, t: float, x: Array, sigma: Array, labels: Array, h: float, steps: int,
-            rejected: int) -> None:
-        self.points.append(x.shape[-1] // 2)
-        self.time.append(t)
-        self.step_size.append(h)
-        self.steps.append(steps)
-        self.rejected.append(rejected)
-        self.positions.append(x.copy())
-        self.tension.append(sigma.copy())
-        self.labels.append(labels.copy())
 
     def upsample(self, m: int) -> None:
         """Resample every saved frame to m points (exact for band-limited data)."""
@@ -102,7 +94,8 @@ class _State:
     points, and the sliding speed c of the next step, (K,) each. The step controller's
     state: the level, the time in ticks, the area and length of the last accepted step, and
     what it knows of the step being tried (:class:`.timestepping.StepControl`); and the
-    reference from which the drift that doubles N is measured. N is that of the history."""
+    reference from which the drift that doubles N is measured. N is that of the history.
+    A checkpoint holds all of it (:func:`..driver.to_arrays`)."""
 
     history: list[Array]
     labels: Array
@@ -139,100 +132,6 @@ class _State:
     step: int = 0
     rejected: int = 0  # attempts rejected so far
     frames: _Frames = field(default_factory=_Frames)
-
-    def save(self, path: Path) -> None:
-        """Write atomically (temporary file, fsync, rename)."""
-        arrays: dict[str, Any] = {f"frozen_{n}": a for n, a in self.frozen.state().items()}
-        save_arrays_atomically(
-            path,
-            **arrays,
-            history0=self.history[0],
-            history1=self.history[1],
-            labels=self.labels,
-            stretch=self.stretch,
-            status=np.array(self.status),
-            stopped=np.array(self.stopped),
-            h_prev=self.h_prev,
-            step=self.step,
-            time=np.array(self.frames.time),
-            positions=np.stack(self.frames.positions),
-            tension=np.stack(self.frames.tension),
-            frame_labels=np.stack(self.frames.labels),
-            multiplier=self.multiplier,
-            solved=self.solved,
-            phase0=self.phase[0],
-            phase1=self.phase[1],
-            slide=self.slide,
-            step_size=np.array(self.frames.step_size),
-            frame_steps=np.array(self.frames.steps, dtype=np.int64),
-            frame_rejected=np.array(self.frames.rejected, dtype=np.int64),
-            frame_points=np.array(self.frames.points, dtype=np.int64),
-            reference=np.stack([self.reference_area, self.reference_length]),
-            reference_time=self.reference_time,
-            unresolved=self.unresolved,
-            settled=self.settled,
-            control=np.array([self.level, self.ticks, self.stalls, self.chain, self.calm,
-                              self.rejected], dtype=np.int64),
-            control_errors=np.array([self.rejected_error, self.floor, self.smallest,
-                                     self.probe, self.growth]),
-            area_prev=self.area_prev,
-            length_prev=self.length_prev,
-        )
-
-    @classmethod
-    def load(cls, path: Path, k: int, points: Sequence[int]) -> _State:
-        """The state saved at ``path``, for K vesicles at one of the point counts allowed."""
-        data = load_arrays(path)
-        if "history0" not in data:
-            raise CheckpointError(f"checkpoint {path} is not a boundary-integral run's")
-        shape = data["history0"].shape
-        if shape[0] != k or shape[1] // 2 not in points or shape[1] % 2:
-            raise CheckpointError(f"checkpoint {path} does not match this configuration")
-        frames = _Frames(list(data["time"]), list(data["positions"]),
-                         list(data["tension"]), list(data["frame_labels"]),
-                         [float(h) for h in data["step_size"]],
-                         [int(v) for v in data["frame_steps"]],
-                         [int(v) for v in data["frame_rejected"]],
-                         [int(v) for v in data["frame_points"]])
-        level, ticks, stalls, chain, calm, rejected = (int(v) for v in data["control"])
-        rejected_error, floor, smallest, probe, growth = (
-            float(v) for v in data["control_errors"])
-        frozen = FrozenLU(k, 3 * (shape[1] // 2))
-        frozen.restore({name[7:]: data[name] for name in data
-                        if name.startswith("frozen_")})
-        return cls(
-            history=[data["history0"].copy(), data["history1"].copy()],
-            labels=data["labels"].copy(),
-            stretch=data["stretch"].copy(),
-            status=[str(s) for s in data["status"]],
-            stopped=[int(s) for s in data["stopped"]],
-            frozen=frozen,
-            multiplier=data["multiplier"].copy(),
-            solved=data["solved"].copy(),
-            phase=[data["phase0"].copy(), data["phase1"].copy()],
-            slide=data["slide"].copy(),
-            level=level,
-            ticks=ticks,
-            area_prev=data["area_prev"].copy(),
-            length_prev=data["length_prev"].copy(),
-            rejected_error=rejected_error,
-            floor=floor,
-            smallest=smallest,
-            probe=probe,
-            growth=growth,
-            stalls=stalls,
-            chain=chain,
-            calm=calm,
-            h_prev=float(data["h_prev"]),
-            step=int(data["step"]),
-            rejected=rejected,
-            reference_area=data["reference"][0].copy(),
-            reference_length=data["reference"][1].copy(),
-            reference_time=float(data["reference_time"]),
-            unresolved=data["unresolved"].copy(),
-            settled=float(data["settled"]),
-            frames=frames,
-        )
 
 
 @dataclass(frozen=True)
@@ -380,29 +279,187 @@ def run_bim_ensemble(
     BLAS runs on one thread: the matrices are small (threads cost more than they save), a
     sweep runs one process per core, and results are then bitwise reproducible on resume.
     """
-    with threadpool_limits(1):
-        return _run(configs, progress, checkpoint, resume)
-
-
-def _run(
-    configs: Sequence[Config],
-    progress: Progress | None,
-    checkpoint: Path | None,
-    resume: bool,
-) -> list[xr.Dataset]:
     _check_ensemble(configs)
-    num = configs[0].numerics
-    k, n, dt = len(configs), num.points, num.dt
-    pts = [initial_points(c) for c in configs]
-    x0 = np.stack([np.concatenate([p[0], p[1]]) for p in pts])
-    labels0 = np.stack([p[2] for p in pts])
-    curve0 = curve_of(x0)
+    with threadpool_limits(1):
+        stepper = _Stepper(configs)
+        state = drive(stepper, checkpoint, resume, progress, configs[0].numerics.checkpoint_every)
+    return stepper.trajectories(state)
 
-    fields = MaterialFields.of(configs)
-    uniform = fields.uniform
 
-    def physics_for(labels: Array, speed: Array) -> Physics:
-        b, h = fields.at(labels, speed)
+class _Stepper:
+    """The boundary-integral engine's steps for :func:`..driver.drive` (module docstring).
+
+    Holds what the configurations fix (the initial shapes, the material fields, the
+    scheme, the step controller) and what follows from the state's N: the physics of the
+    points and, with ALE points, their sliding labels.
+    """
+
+    report_every = 10
+
+    def __init__(self, configs: Sequence[Config]) -> None:
+        self.configs = configs
+        num = self.numerics = configs[0].numerics
+        self.k, self.n, self.dt = len(configs), num.points, num.dt
+        pts = [initial_points(c) for c in configs]
+        self.x0 = np.stack([np.concatenate([p[0], p[1]]) for p in pts])
+        self.labels0 = np.stack([p[2] for p in pts])
+        self.curve0 = curve_of(self.x0)
+        self.fields = MaterialFields.of(configs)
+        self.uniform = self.fields.uniform  # asked at every step
+        self.area0, self.length0 = self.curve0.area, self.curve0.length
+        self.solver = LinearSolver(num.linear_solver, num.linear_tol)
+        self.scheme = scheme_for(num.order)
+        self.control = StepControl(num.tolerance if num.adaptive else 0.0, self.scheme.order)
+        # N doubles when the membrane outgrows it, up to max_points
+        self.refining = self.control.tolerance > 0.0
+        self.allowed = [self.n << j for j in range(16) if self.n << j <= num.points_limit]
+        self.end = round(num.t_end / self.dt) << FINEST
+        self.out_every = configs[0].output.save_every << FINEST
+        self.physics: Physics
+        self.sliding: SlidingLabels | None
+
+    # -- the driver's interface
+
+    def init(self) -> _State:
+        k, n, x0, labels0 = self.k, self.n, self.x0, self.labels0
+        state = _State([x0, x0], labels=labels0, stretch=self.curve0.speed,
+                       status=["complete"] * k, stopped=[-1] * k,
+                       frozen=FrozenLU.empty(k, 3 * n), multiplier=np.zeros((k, n)),
+                       solved=np.ones(k, dtype=bool), phase=[np.zeros(k), np.zeros(k)],
+                       slide=np.zeros(k), reference_area=self.area0.copy(),
+                       reference_length=self.length0.copy(), reference_time=0.0,
+                       unresolved=np.full(k, np.nan), settled=1.0)
+        state.frames.add(time=0.0, positions=x0, tension=np.full((k, n), np.nan),  # no
+                         labels=labels0, step_size=0.0, steps=0, rejected=0, points=n)  # tension
+        state.level = self.numerics.startup if self.scheme.order > 1 else 0
+        state.area_prev, state.length_prev = self.area0.copy(), self.length0.copy()
+        self._follow(state)
+        return state
+
+    def resume(self, arrays: Mapping[str, np.ndarray], path: Path) -> _State:
+        if "history" not in arrays:
+            raise CheckpointError(f"checkpoint {path} is not a boundary-integral run's "
+                                  "(or another version's)")
+        shape = arrays["history"].shape
+        if shape[1] != self.k or shape[2] // 2 not in self.allowed or shape[2] % 2:
+            raise CheckpointError(f"checkpoint {path} does not match this configuration")
+        try:
+            state = from_arrays(_State, arrays)
+        except KeyError as err:
+            raise CheckpointError(f"checkpoint {path} lacks {err}: another version's") from None
+        self.n = state.history[0].shape[-1] // 2
+        self._follow(state)
+        return state
+
+    def running(self, state: _State) -> bool:
+        return state.ticks < self.end and any(s == "complete" for s in state.status)
+
+    def fraction(self, state: _State) -> float:
+        return state.ticks / self.end
+
+    def arrays(self, state: _State) -> dict[str, np.ndarray]:
+        self._sync_labels(state)
+        return to_arrays(state)
+
+    def step(self, state: _State) -> None:
+        """One accepted step: attempts at dt 2^-level until the controller accepts one,
+        then the monitor, the frame, the refinement of N, the next step's level."""
+        control, dt = self.control, self.dt
+        while True:
+            h = dt * 2.0**-state.level
+            if state.rejected_error == 0.0:
+                state.chain = state.level
+            before = (state.history, state.multiplier, state.solved, state.h_prev,
+                      state.phase, state.slide, state.labels, self.physics)
+            sigma = self._advance(state, h, first=(state.step == 0))
+            error, failed, area, length = self._attempt_error(state, h)
+            if state.probe > 0.0:  # the first attempt at a doubled step: what doubling cost
+                state.growth = error / state.probe if not failed else np.inf
+                state.probe = 0.0
+            stalled = not failed and control.stalled(error, state.rejected_error)
+            state.stalls = state.stalls + 1 if stalled else 0
+            if not control.reject(error, state.level, failed, state.stalls, state.floor):
+                break
+            (state.history, state.multiplier, state.solved, state.h_prev, state.phase,
+             state.slide, state.labels, self.physics) = before
+            state.rejected_error = np.inf if failed else error
+            state.rejected += 1
+            state.level += 1
+            state.calm = 0
+        state.floor = control.forget(state.floor, error, state.stalls, state.level)
+        spatial = state.stalls >= 2  # halving did not help: go back to where the chain began
+        state.rejected_error, state.stalls = 0.0, 0
+        state.calm += 1
+        state.ticks += 1 << (FINEST - state.level)
+        state.step += 1
+        state.smallest = min(state.smallest, h)
+        t = state.ticks * dt / 2.0**FINEST
+        self._monitor(state, t, area, length)
+        state.area_prev, state.length_prev = area, length  # a stopped vesicle's no longer counts
+        if state.ticks % self.out_every == 0 or state.ticks == self.end:
+            self._sync_labels(state)
+            state.frames.add(time=t, positions=state.history[0], tension=sigma,
+                             labels=state.labels, step_size=state.smallest, steps=state.step,
+                             rejected=state.rejected, points=self.n)
+            state.smallest = np.inf
+        outgrew = self._outgrown(state, t, area, length) if self.refining else (
+            np.zeros(self.k, dtype=bool))
+        if outgrew.any() and self.n < self.allowed[-1]:
+            self._refine(state, t)
+        elif outgrew.any():  # at max_points: say so in the output
+            state.unresolved = np.where(outgrew & np.isnan(state.unresolved), t,
+                                        state.unresolved)
+        if t >= state.reference_time + 1.0:  # a new strain unit
+            state.reference_area, state.reference_length = area, length
+            state.reference_time = t
+        if spatial:
+            state.level = max(state.chain, _aligned_level(state.ticks, state.level))
+        elif control.coarser(error, state.level, state.ticks, state.floor, state.calm,
+                             state.growth):
+            state.level -= 1
+            state.probe = error
+        every = self.numerics.reparametrize_every
+        if every and state.step % every == 0:
+            state.history, state.labels = _reparametrize(state.history, state.labels)
+            state.stretch = curve_of(state.history[0]).speed
+            state.frozen = FrozenLU.empty(self.k, 3 * self.n)  # made for the old points
+            self.physics = self._physics_for(state.labels, state.stretch)
+
+    def trajectories(self, state: _State) -> list[xr.Dataset]:
+        """One Trajectory per vesicle, from the saved frames."""
+        frames = state.frames
+        series = {
+            "time_step": (frames.step_size,
+                          "smallest time step since the previous frame (0 at t = 0)"),
+            "steps": (frames.steps, "time steps accepted since t = 0"),
+            "rejected_steps": (frames.rejected,
+                               "step attempts rejected by the error control since t = 0"),
+            "points": (frames.points,
+                       "points N of the run at the frame (frames are saved at the last N)"),
+        }
+        extra = {name: xr.DataArray(np.array(values, dtype=float),
+                                    attrs={"long_name": long_name, "units": "1"})
+                 for name, (values, long_name) in series.items()}
+        out = [membrane_trajectory(self.configs[i], frames.time,
+                                   [p[i] for p in frames.positions],
+                                   [s[i] for s in frames.tension],
+                                   [lab[i] for lab in frames.labels], state.status[i],
+                                   state.stopped[i], extra=extra)
+               for i in range(self.k)]
+        for ds, since in zip(out, state.unresolved, strict=True):
+            if np.isfinite(since):
+                ds.attrs["unresolved_from"] = float(since)
+                ds.attrs["unresolved"] = (
+                    f"from t = {since:.4g} the membrane outgrew N = {self.n} "
+                    f"(numerics.max_points): its spectrum turned up at its end or its area "
+                    f"or length drifted beyond the tolerance; a larger max_points resolves it")
+        return out
+
+    # -- the parts of a step
+
+    def _physics_for(self, labels: Array, speed: Array) -> Physics:
+        b, h = self.fields.at(labels, speed)
+        configs = self.configs
         return Physics(
             viscosity_ratio=np.array([c.physics.viscosity_ratio for c in configs]),
             capillary=np.array([c.physics.capillary for c in configs]),
@@ -413,86 +470,64 @@ def _run(
             width=configs[0].physics.channel_width,
         )
 
-    area0, length0 = curve0.area, curve0.length
-    use_filter = num.filter
-    solver = LinearSolver(num.linear_solver, num.linear_tol)
-    area_tol = np.array([c.numerics.area_tol for c in configs])
-    length_tol = np.array([c.numerics.length_tol for c in configs])
-    scheme = scheme_for(num.order)
-    control = StepControl(num.tolerance if num.adaptive else 0.0, scheme.order)
-    save_every = configs[0].output.save_every
-
-    # N doubles when the conserved quantities drift by more than the tolerance allows
-    refining = control.tolerance > 0.0
-    allowed = [n << j for j in range(16) if n << j <= num.points_limit]
-    if resume and checkpoint is not None and checkpoint.is_file():
-        state = _State.load(checkpoint, k, allowed)
-        n = state.history[0].shape[-1] // 2
-    else:
-        state = _State([x0, x0], labels=labels0, stretch=curve0.speed, status=["complete"] * k,
-                       stopped=[-1] * k, frozen=FrozenLU(k, 3 * n),
-                       multiplier=np.zeros((k, n)), solved=np.ones(k, dtype=bool),
-                       phase=[np.zeros(k), np.zeros(k)], slide=np.zeros(k),
-                       reference_area=area0.copy(), reference_length=length0.copy(),
-                       reference_time=0.0, unresolved=np.full(k, np.nan),
-                       settled=1.0)
-        state.frames.add(0.0, x0, np.full((k, n), np.nan), labels0, 0.0, 0, 0)  # no tension
-    frames = state.frames
-    physics = physics_for(state.labels, state.stretch)
-
-    def sliding_labels(m: int) -> SlidingLabels | None:
+    def _sliding_labels(self, m: int) -> SlidingLabels | None:
         """The ALE labels of m points, built from the initial curve resampled to m."""
-        if num.tangential_velocity != "ale":
+        if self.numerics.tangential_velocity != "ale":
             return None
-        if m == num.points:
-            return SlidingLabels.build(curve0, labels0)
+        if m == self.numerics.points:
+            return SlidingLabels.build(self.curve0, self.labels0)
         alpha = _parameter(m)
-        return SlidingLabels.build(curve_of(_positions_at(x0, alpha)), _labels_at(labels0, alpha))
+        return SlidingLabels.build(curve_of(_positions_at(self.x0, alpha)),
+                                   _labels_at(self.labels0, alpha))
 
-    sliding = sliding_labels(n)
+    def _follow(self, state: _State) -> None:
+        """The physics and the sliding labels of the state's points."""
+        self.sliding = self._sliding_labels(self.n)
+        self.physics = self._physics_for(state.labels, state.stretch)
 
-    def refine(t: float) -> None:
+    def _refine(self, state: _State, t: float) -> None:
         """Double N at time t: resample the state and the saved frames spectrally; the
         solver and the step controller start afresh at the new resolution, and the drift
         is measured afresh from here."""
-        nonlocal n, physics, sliding
-        n *= 2
+        self.n *= 2
+        n, k = self.n, self.k
         alpha = _parameter(n)
         state.history = [_positions_at(x, alpha) for x in state.history]
         state.stretch = upsample_periodic(state.stretch, n)
         state.labels = _labels_at(state.labels, alpha)
         state.multiplier = upsample_periodic(state.multiplier, n)
-        state.frozen = FrozenLU(k, 3 * n)
+        state.frozen = FrozenLU.empty(k, 3 * n)
         state.area_prev, state.length_prev = area_and_length(state.history[0])
         state.reference_area, state.reference_length = state.area_prev, state.length_prev
         state.reference_time = t
         state.settled = t + 1.0
         state.floor, state.stalls, state.rejected_error, state.probe = 0.0, 0, 0.0, 0.0
-        frames.upsample(n)
-        sliding = sliding_labels(n)
-        physics = physics_for(state.labels, state.stretch)
+        state.frames.upsample(n)
+        self._follow(state)
 
-    def running() -> NDArray[np.bool_]:
+    def _running(self, state: _State) -> NDArray[np.bool_]:
         """The vesicles still running, (K,)."""
         return np.array([s == "complete" for s in state.status])
 
-    def advance(h: float, first: bool) -> Array:
-        nonlocal physics
+    def _advance(self, state: _State, h: float, first: bool) -> Array:
+        """One attempt at a step of size h; the new tension."""
+        scheme = self.scheme
         coef = SBDF1.coefficients() if first or scheme.order == 1 else (
             scheme.coefficients(h / state.h_prev))
-        active = running()
+        active = self._running(state)
+        sliding = self.sliding
         if sliding is not None:  # the slid arclength Phi by the scheme's own BDF,
             # gamma0 Phi^(n+1) - Phi^ = h c, known before the solve: b and h at t^(n+1)
             phase = (coef.combine(coef.explicit, state.phase) + h * state.slide) / coef.gamma0
-            if not uniform:  # uniform fields need the labels only for the output
+            if not self.uniform:  # uniform fields need the labels only for the output
                 labels = sliding.at(phase)
-                physics = physics_for(labels, state.stretch)
-        result = step(coef, state.history, physics, h, solver, state.frozen, state.multiplier,
-                      active, None if sliding is None else state.slide)
+                self.physics = self._physics_for(labels, state.stretch)
+        result = step(coef, state.history, self.physics, h, self.solver, state.frozen,
+                      state.multiplier, active, None if sliding is None else state.slide)
         x_new, sigma = result.positions, result.tension
         state.multiplier = result.multiplier
         state.solved = result.converged
-        if use_filter:
+        if self.numerics.filter:
             x_new = filter_positions(x_new, h)
         for i, s in enumerate(state.status):  # failed vesicles keep their last state
             if s != "complete":
@@ -506,43 +541,37 @@ def _run(
             # material's mean tangential velocity
             state.phase = [np.where(active, phase, state.phase[0]), state.phase[0]]
             state.slide = slide
-            if not uniform:
+            if not self.uniform:
                 state.labels = np.where(live, labels, state.labels)
         return sigma
 
-    def sync_labels() -> None:
+    def _sync_labels(self, state: _State) -> None:
         """The labels of uniform ALE membranes, from the slid arclength (before output)."""
-        if sliding is not None and uniform:
-            state.labels = sliding.at(state.phase[0])
+        if self.sliding is not None and self.uniform:
+            state.labels = self.sliding.at(state.phase[0])
 
-    def monitor(t: float, area: Array, length: Array) -> None:
+    def _monitor(self, state: _State, t: float, area: Array, length: Array) -> None:
+        """Stop each running vesicle whose solve, positions, area or length failed
+        (:func:`..driver.check`); it keeps its last good state and frames."""
         x = state.history[0]
-        area_err = np.abs(area / area0 - 1.0)
-        length_err = np.abs(length / length0 - 1.0)
+        area_err = np.abs(area / self.area0 - 1.0)
+        length_err = np.abs(length / self.length0 - 1.0)
         finite = np.all(np.isfinite(x), axis=1)
-        suspect = ~finite | (area_err > area_tol) | (length_err > length_tol) | ~state.solved
-        for i in map(int, np.flatnonzero(suspect)):
+        for i in range(self.k):
             if state.status[i] != "complete":
                 continue
-            if not state.solved[i]:
-                state.status[i] = (f"failed: GMRES did not reach numerics.linear_tol at "
-                                   f"t = {t:.6g}")
-            elif not finite[i]:
-                state.status[i] = f"failed: non-finite positions at t = {t:.6g}"
-            elif area_err[i] > configs[i].numerics.area_tol:
-                state.status[i] = (f"failed: area error {area_err[i]:.3g} exceeds "
-                                   f"numerics.area_tol at t = {t:.6g}")
-            elif length_err[i] > configs[i].numerics.length_tol:
-                state.status[i] = (f"failed: length error {length_err[i]:.3g} exceeds "
-                                   f"numerics.length_tol at t = {t:.6g}")
-            if state.status[i] != "complete":  # keep the last good state and its frames only
+            failure = Failure("unsolved", t, detail=_UNSOLVED) if not state.solved[i] else (
+                check(t, bool(finite[i]), float(area_err[i]), float(length_err[i]),
+                      self.configs[i].numerics))
+            if failure is not None:
+                state.status[i] = failure.status
                 x[i] = state.history[1][i]
-                state.stopped[i] = len(frames.time)
+                state.stopped[i] = len(state.frames.time)
 
-    def attempt_error(h: float) -> tuple[float, bool, Array, Array]:
+    def _attempt_error(self, state: _State, h: float) -> tuple[float, bool, Array, Array]:
         """The step's error estimate (StepControl) and whether it failed, over the running
         vesicles, with the new area and length."""
-        live = running()
+        live = self._running(state)
         x = state.history[0]
         area, length = area_and_length(x)
         assert state.area_prev is not None and state.length_prev is not None
@@ -552,7 +581,8 @@ def _run(
         error = float(drift.max(where=live & ~failed, initial=0.0))
         return error, bool(failed.any()), area, length
 
-    def outgrown(t: float, area: Array, length: Array) -> NDArray[np.bool_]:
+    def _outgrown(self, state: _State, t: float, area: Array, length: Array
+                  ) -> NDArray[np.bool_]:
         """Which running membranes outgrew N, (K,): the spectrum turns up at its end
         (:func:`_spectrum_turns_up`, above the tolerance), or it drifted, since the start
         of the current strain unit (or the last refinement), by more than twice what the
@@ -562,105 +592,12 @@ def _run(
         at the start, the interpolated shape after a refinement) smooths that shape, it
         does not outgrow N."""
         if t < state.settled:
-            return np.zeros(k, dtype=bool)
-        live = running()
+            return np.zeros(self.k, dtype=bool)
+        live = self._running(state)
         drift = np.maximum(np.abs(area / state.reference_area - 1.0),
                            np.abs(length / state.reference_length - 1.0))
-        tail = _spectrum_turns_up(state.history[0], length, control.tolerance)
-        return live & ((drift > 2.0 * control.tolerance) | tail)
-
-    end = round(num.t_end / dt) << FINEST
-    out_every = save_every << FINEST
-    if state.step == 0:
-        state.level = num.startup if scheme.order > 1 else 0
-        state.area_prev, state.length_prev = area0.copy(), length0.copy()
-    while state.ticks < end and any(s == "complete" for s in state.status):
-        h = dt * 2.0**-state.level
-        if state.rejected_error == 0.0:
-            state.chain = state.level
-        before = (state.history, state.multiplier, state.solved, state.h_prev, state.phase,
-                  state.slide, state.labels, physics)
-        sigma = advance(h, first=(state.step == 0))
-        error, failed, area, length = attempt_error(h)
-        if state.probe > 0.0:  # the first attempt at a doubled step: what doubling cost
-            state.growth = error / state.probe if not failed else np.inf
-            state.probe = 0.0
-        stalled = not failed and control.stalled(error, state.rejected_error)
-        state.stalls = state.stalls + 1 if stalled else 0
-        if control.reject(error, state.level, failed, state.stalls, state.floor):
-            (state.history, state.multiplier, state.solved, state.h_prev, state.phase,
-             state.slide, state.labels, physics) = before
-            state.rejected_error = np.inf if failed else error
-            state.rejected += 1
-            state.level += 1
-            state.calm = 0
-            continue
-        state.floor = control.forget(state.floor, error, state.stalls, state.level)
-        spatial = state.stalls >= 2  # halving did not help: go back to where the chain began
-        state.rejected_error, state.stalls = 0.0, 0
-        state.calm += 1
-        state.ticks += 1 << (FINEST - state.level)
-        state.step += 1
-        state.smallest = min(state.smallest, h)
-        t = state.ticks * dt / 2.0**FINEST
-        monitor(t, area, length)
-        state.area_prev, state.length_prev = area, length  # a stopped vesicle's no longer counts
-        if state.ticks % out_every == 0 or state.ticks == end:
-            sync_labels()
-            frames.add(t, state.history[0], sigma, state.labels, state.smallest, state.step,
-                       state.rejected)
-            state.smallest = np.inf
-        outgrew = outgrown(t, area, length) if refining else np.zeros(k, dtype=bool)
-        if outgrew.any() and n < allowed[-1]:
-            refine(t)
-        elif outgrew.any():  # at max_points: say so in the output
-            state.unresolved = np.where(outgrew & np.isnan(state.unresolved), t,
-                                        state.unresolved)
-        if t >= state.reference_time + 1.0:  # a new strain unit
-            state.reference_area, state.reference_length = area, length
-            state.reference_time = t
-        if spatial:
-            state.level = max(state.chain, _aligned_level(state.ticks, state.level))
-        elif control.coarser(error, state.level, state.ticks, state.floor, state.calm,
-                             state.growth):
-            state.level -= 1
-            state.probe = error
-        if num.reparametrize_every and state.step % num.reparametrize_every == 0:
-            state.history, state.labels = _reparametrize(state.history, state.labels)
-            state.stretch = curve_of(state.history[0]).speed
-            state.frozen = FrozenLU(k, 3 * n)  # made for the old points: renew
-            physics = physics_for(state.labels, state.stretch)
-        if checkpoint is not None and state.step % num.checkpoint_every == 0:
-            sync_labels()
-            state.save(checkpoint)
-        if progress is not None and state.step % 10 == 0:
-            progress(state.ticks / end)
-    if progress is not None:
-        progress(1.0)
-    series = {
-        "time_step": (frames.step_size,
-                      "smallest time step since the previous frame (0 at t = 0)"),
-        "steps": (frames.steps, "time steps accepted since t = 0"),
-        "rejected_steps": (frames.rejected,
-                           "step attempts rejected by the error control since t = 0"),
-        "points": (frames.points,
-                   "points N of the run at the frame (frames are saved at the last N)"),
-    }
-    extra = {name: xr.DataArray(np.array(values, dtype=float),
-                                attrs={"long_name": long_name, "units": "1"})
-             for name, (values, long_name) in series.items()}
-    out = [membrane_trajectory(configs[i], frames.time, [p[i] for p in frames.positions],
-                               [s[i] for s in frames.tension], [lab[i] for lab in frames.labels],
-                               state.status[i], state.stopped[i], extra=extra)
-           for i in range(k)]
-    for ds, since in zip(out, state.unresolved, strict=True):
-        if np.isfinite(since):
-            ds.attrs["unresolved_from"] = float(since)
-            ds.attrs["unresolved"] = (
-                f"from t = {since:.4g} the membrane outgrew N = {n} (numerics.max_points): "
-                f"its spectrum turned up at its end or its area or length drifted beyond "
-                f"the tolerance; a larger max_points resolves it")
-    return out
+        tail = _spectrum_turns_up(state.history[0], length, self.control.tolerance)
+        return live & ((drift > 2.0 * self.control.tolerance) | tail)
 
 
 def run_bim(

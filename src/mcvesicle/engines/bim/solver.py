@@ -29,10 +29,10 @@ from numpy.typing import NDArray
 
 from ...geometry import DENSE_DERIVATIVES_MAX, Curve
 from ...membrane import MembraneOperators, differentiation_matrix, membrane_operators
+from ...schemes import Coefficients
 from ...stokes import interface_operator, single_layer_matrix
 from .flows import background_velocity
-from .krylov import FrozenLU, KrylovResult, apply_system, gmres
-from .timestepping import Coefficients
+from .krylov import BatchedGmresResult, FrozenLU, apply_system, gmres
 
 Array = NDArray[np.float64]
 
@@ -148,7 +148,7 @@ class System:
         return out
 
     def gmres(self, frozen: FrozenLU, guess: Array, tol: float, maxiter: int,
-              active: NDArray[np.bool_]) -> KrylovResult:
+              active: NDArray[np.bool_]) -> BatchedGmresResult:
         """Solve by GMRES preconditioned with ``frozen`` (:func:`.krylov.gmres`)."""
         return gmres(self._factors(), self.gamma0, self.dt, frozen, self.rhs, guess, tol,
                      maxiter, active)
@@ -250,7 +250,7 @@ def step(coef: Coefficients, history: list[Array], physics: Physics, dt: float,
             frozen.renew(system.matrix(retry | slow), key, retry | slow)
         if retry.any():  # fresh factors of this very matrix: one iteration
             again = system.gmres(frozen, result.solution, solver.tol, solver.maxiter, retry)
-            result = KrylovResult(np.where(retry[:, None], again.solution, result.solution),
+            result = BatchedGmresResult(np.where(retry[:, None], again.solution, result.solution),
                                   result.iterations + again.iterations,
                                   result.converged | again.converged)
         sol, converged = result.solution, result.converged

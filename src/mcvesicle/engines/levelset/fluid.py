@@ -44,6 +44,7 @@ from numpy.typing import NDArray
 from scipy.fft import dct, dst, fft, idct, idst, ifft, irfft, rfft
 from scipy.sparse.linalg import LinearOperator, cg
 
+from ...schemes import SBDF1, SBDF2
 from .kernels import bilinear_points
 
 Array = NDArray[np.float64]
@@ -358,10 +359,13 @@ class FlowSolver:
         grad_py = (p[1:] - p[:-1]) / h
         adv_u, adv_v = self._advection(state)
         u, v = state.u, state.v[1:-1]
-        if previous is not None:
+        if previous is not None:  # SBDF2: the inertia's X^ and the advection's X*
+            c = SBDF2.coefficients()
             old_u, old_v = self._advection(previous)
-            adv_u, adv_v = 2.0 * adv_u - old_u, 2.0 * adv_v - old_v
-            u, v = 2.0 * u - 0.5 * previous.u, 2.0 * v - 0.5 * previous.v[1:-1]
+            adv_u = c.combine(c.extrapolation, [adv_u, old_u])
+            adv_v = c.combine(c.extrapolation, [adv_v, old_v])
+            u = c.combine(c.explicit, [u, previous.u])
+            v = c.combine(c.explicit, [v, previous.v[1:-1]])
         return (re / dt) * u - re * adv_u - grad_px, (re / dt) * v - re * adv_v - grad_py
 
     def project(self, viscous: ViscousSolver, rhs_u: Array, rhs_v: Array, dt: float,
@@ -424,9 +428,9 @@ class FlowSolver:
 
 
 def step_of(dt: float, previous: FlowState | None) -> float:
-    """The step the implicit part is solved with: dt for BDF1, 2 dt/3 for BDF2 (with the
-    velocity ``previous`` of the step before)."""
-    return dt if previous is None else 2.0 * dt / 3.0
+    """The step the implicit part is solved with, dt / gamma0: dt for BDF1, 2 dt/3 for BDF2
+    (with the velocity ``previous`` of the step before; :mod:`mcvesicle.schemes`)."""
+    return dt / (SBDF1 if previous is None else SBDF2).coefficients().gamma0
 
 
 def velocity_at(grid: Grid, state: FlowState, x: Array, y: Array, wall_speed: float = 1.0

@@ -29,7 +29,9 @@ Array = NDArray[np.float64]
 
 
 @dataclass(frozen=True)
-class KrylovResult:
+class RelaxedGmresResult:
+    """One solve of :func:`relaxed_gmres`."""
+
     solution: Array
     products: int  # applications of the operator, the true residuals' included
     converged: bool  # the true residual ||b - A x|| <= tol ||b||
@@ -38,7 +40,7 @@ class KrylovResult:
 
 def relaxed_gmres(apply: Callable[[Array, float], Array], b: Array, x0: Array, tol: float,
                   accuracy: float, max_products: int = 80, loosest: float = 1e-5
-                  ) -> KrylovResult:
+                  ) -> RelaxedGmresResult:
     """Solve A x = b to ||b - A x|| <= tol ||b||, with ``apply(v, eta)`` returning A v to the
     relative accuracy eta (``accuracy`` = eta_0 for an exact product, ``loosest`` = eta_max;
     module docstring). Unrestarted GMRES (modified Gram-Schmidt, Givens rotations), restarted
@@ -55,7 +57,8 @@ def relaxed_gmres(apply: Callable[[Array, float], Array], b: Array, x0: Array, t
             break
         r = b - apply(x, accuracy)
         residual, products = float(np.linalg.norm(r)), products + used + 1
-    return KrylovResult(x, products, residual <= target, residual / norm_b if norm_b else 0.0)
+    return RelaxedGmresResult(x, products, residual <= target,
+                              residual / norm_b if norm_b else 0.0)
 
 
 def _cycle(apply: Callable[[Array, float], Array], r: Array, beta: float, x: Array,

@@ -37,11 +37,10 @@ uninterrupted one.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from functools import partial
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import xarray as xr
@@ -49,11 +48,13 @@ from numpy.typing import NDArray
 from threadpoolctl import threadpool_limits
 
 from ...config import Config
+from ...driver import Failure, Frames, check, drive, from_arrays, to_arrays
 from ...errors import DegenerateShapeError
 from ...geometry import Curve, interpolate_periodic, resample_equal_arclength
 from ...initial import initial_points
-from ...io import CheckpointError, load_arrays, membrane_trajectory, save_arrays_atomically
+from ...io import CheckpointError, membrane_trajectory
 from ...membrane import material_fields
+from ...schemes import SBDF1, scheme_for
 from .contour import zero_contour
 from .coupling import coupled_step
 from .fluid import FlowSolver, FlowState, Grid, velocity_at
@@ -66,11 +67,11 @@ Array = NDArray[np.float64]
 Progress = Callable[[float], None]
 
 _JETS = ("phi", "cos", "sin")
+_UNSOLVED = "the coupled solve did not reach levelset.linear_tol"
 
 
 @dataclass
-class _Frames:
-    time: list[float] = field(default_factory=list)
+class _Frames(Frames):
     positions: list[Array] = field(default_factory=list)
     tension: list[Array] = field(default_factory=list)
     labels: list[Array] = field(default_factory=list)
@@ -83,10 +84,17 @@ class _Frames:
 
 @dataclass
 class _State:
+    """The jets, the flow, the membrane of the current step (points after the area
+    correction and their labels), and the SBDF2 history. A checkpoint holds all of it
+    (:func:`..driver.to_arrays`)."""
+
     jets: dict[str, Jet]
     flow: FlowState
     multiplier: Array
     tension: Array  # of the last step (NaN before the first)
+    x: Array  # the membrane points of the current step, after the area correction
+    y: Array
+    labels: Array
     drift: FlowState | None = None  # SBDF2: the last step's transport velocity w^n
     previous: FlowState | None = None  # SBDF2: the flow u^(n-1) before the last step
     shift: int = 0  # cells the grid fields were rolled by in x to keep the vesicle centred
@@ -94,52 +102,6 @@ class _State:
     status: str = "complete"
     correction: float = 0.0  # area added by the corrections since the last frame
     frames: _Frames = field(default_factory=_Frames)
-
-    def save(self, path: Path) -> None:
-        """Write atomically (temporary file, fsync, rename)."""
-        arrays: dict[str, Any] = {}
-        for name, jet in self.jets.items():
-            for part in ("phi", "phi_x", "phi_y", "phi_xy"):
-                arrays[f"jet_{name}_{part}"] = getattr(jet, part)
-        f = self.frames
-        for name in ("time", "correction", "field_time"):
-            arrays[f"frames_{name}"] = np.array(getattr(f, name))
-        for name in ("positions", "tension", "labels", "phi", "u", "v"):
-            values = getattr(f, name)
-            arrays[f"frames_{name}"] = np.stack(values) if values else np.zeros((0,))
-        p_force = np.zeros_like(self.flow.p) if self.flow.p_force is None else self.flow.p_force
-        if self.drift is not None and self.previous is not None:
-            arrays.update(drift_u=self.drift.u, drift_v=self.drift.v,
-                          previous_u=self.previous.u, previous_v=self.previous.v)
-        save_arrays_atomically(path, **arrays, u=self.flow.u, v=self.flow.v, p=self.flow.p,
-                               p_force=p_force, multiplier=self.multiplier,
-                               tension=self.tension, shift=self.shift, step=self.step,
-                               status=self.status,
-                               correction=self.correction)
-
-    @classmethod
-    def load(cls, path: Path, grid: Grid, n: int) -> _State:
-        d = load_arrays(path)
-        if "u" not in d:
-            raise CheckpointError(f"checkpoint {path} is not a level-set run's")
-        if d["u"].shape != (grid.ny, grid.nx) or d["multiplier"].shape != (n,):
-            raise CheckpointError(f"checkpoint {path} does not match this configuration")
-        jets = {name: Jet(*(d[f"jet_{name}_{part}"].copy()
-                            for part in ("phi", "phi_x", "phi_y", "phi_xy")))
-                for name in _JETS}
-        frames = _Frames(*(list(d[f"frames_{name}"]) for name in (
-            "time", "positions", "tension", "labels", "correction", "field_time", "phi",
-            "u", "v")))
-        frames.time = [float(t) for t in frames.time]
-        frames.correction = [float(c) for c in frames.correction]
-        frames.field_time = [float(t) for t in frames.field_time]
-        flow = FlowState(d["u"].copy(), d["v"].copy(), d["p"].copy(), d["p_force"].copy())
-        drift, previous = (
-            (FlowState(d[f"{name}_u"].copy(), d[f"{name}_v"].copy(), flow.p)
-             for name in ("drift", "previous")) if "previous_u" in d else (None, None))
-        return cls(jets, flow, d["multiplier"].copy(), d["tension"].copy(), drift,
-                   previous, int(d["shift"]) if "shift" in d else 0, int(d["step"]),
-                   str(d["status"]), float(d["correction"]), frames)
 
     def recentre(self, nodes: NodeGrid) -> None:
         """Roll every grid field by whole cells in x so that the vesicle's centroid is
@@ -213,29 +175,145 @@ def run_levelset(config: Config, progress: Progress | None = None,
                  checkpoint: Path | None = None, resume: bool = False) -> xr.Dataset:
     """Simulate one vesicle with the level-set engine; return its Trajectory."""
     with threadpool_limits(1):
-        return _run(config, progress, checkpoint, resume)
+        stepper = _Stepper(config)
+        state = drive(stepper, checkpoint, resume, progress, config.numerics.checkpoint_every)
+    return _trajectory(config, stepper.setup, state.frames, state.status)
 
 
-def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
-         resume: bool) -> xr.Dataset:
-    setup, jets0 = _setup(config)
-    grid, nodes, flow, n = setup.grid, setup.nodes, setup.flow, setup.n
-    num, ls, phys = config.numerics, config.levelset, config.physics
-    dt = num.dt
-    n_steps = round(num.t_end / dt)
-    eps = DELTA_HALF_WIDTH * grid.h
-    xc, yc = grid.centres
-    lam = phys.viscosity_ratio
-    if resume and checkpoint is not None and checkpoint.is_file():
-        state = _State.load(checkpoint, grid, n)
-    else:
-        state = _State(jets0, flow.undisturbed(), np.zeros(n), np.full(n, np.nan))
-    frames = state.frames
+class _Stepper:
+    """The level-set engine's steps for :func:`..driver.drive` (module docstring)."""
 
-    def membrane() -> tuple[Array, Array, Array, float]:
+    report_every = 1
+
+    def __init__(self, config: Config) -> None:
+        self.config = config
+        self.setup, self.jets0 = _setup(config)
+        self.scheme = scheme_for(config.levelset.order)
+        self.steps = round(config.numerics.t_end / config.numerics.dt)
+
+    def init(self) -> _State:
+        n = self.setup.n
+        empty = np.zeros(0)
+        state = _State(dict(self.jets0), self.setup.flow.undisturbed(), np.zeros(n),
+                       np.full(n, np.nan), empty, empty, empty)
+        self._observe(state)
+        return state
+
+    def resume(self, arrays: Mapping[str, np.ndarray], path: Path) -> _State:
+        grid, n = self.setup.grid, self.setup.n
+        if "flow.u" not in arrays:
+            raise CheckpointError(f"checkpoint {path} is not a level-set run's (or another "
+                                  "version's)")
+        if arrays["flow.u"].shape != (grid.ny, grid.nx) or arrays["multiplier"].shape != (n,):
+            raise CheckpointError(f"checkpoint {path} does not match this configuration")
+        try:
+            return from_arrays(_State, arrays)
+        except KeyError as err:
+            raise CheckpointError(f"checkpoint {path} lacks {err}: another version's") from None
+
+    def running(self, state: _State) -> bool:
+        return state.status == "complete" and state.step < self.steps
+
+    def fraction(self, state: _State) -> float:
+        return state.step / self.steps
+
+    def arrays(self, state: _State) -> dict[str, np.ndarray]:
+        return to_arrays(state)
+
+    def step(self, state: _State) -> None:
+        """Steps 3 to 5 of the module docstring from the current membrane, then steps 1
+        and 2 at the new time (:meth:`_observe`)."""
+        setup, config = self.setup, self.config
+        grid, nodes, flow = setup.grid, setup.nodes, setup.flow
+        dt, lam = config.numerics.dt, config.physics.viscosity_ratio
+        xc, yc = grid.centres
+        x, y, labels = state.x, state.y, state.labels
+        curve = Curve.from_points(x, y)
+        if state.drift is None:  # SBDF1 (and the first step of SBDF2)
+            coef = SBDF1.coefficients()
+            drift, phi_at, previous = None, (xc, yc), None
+        else:
+            # SBDF2: the geometry extrapolated by the last transport velocity w^n; the points
+            # keep their labels, which the flow carries with them. They are not redistributed
+            # in arclength: the element lengths of X* carry the stretching of the last step,
+            # which the inextensibility constraint on X^(n+1) then undoes. (Redistributed,
+            # the constraint only asked the new velocity to stretch the membrane as w^n did,
+            # and the steady angle drifted with dt: docs/levelset.md, "Time scheme".)
+            coef = self.scheme.coefficients()
+            wx, wy = SurfaceForce.on(grid, x, y).read(state.drift.u, state.drift.v[1:-1])
+            x, y = x + dt * wx, y + dt * wy
+            curve = Curve.from_points(x, y)
+            drift, previous = (state.drift.u, state.drift.v), state.previous
+            # The viscosity of the level set carried on by w^n: its value at the feet.
+            w = partial(velocity_at, grid, state.drift, wall_speed=flow.wall_speed)
+            phi_at = trace_back(w, xc, yc, dt)[:2] if lam != 1.0 else (xc, yc)
+        b, h = material_fields([config], labels[None], curve.speed[None])
+        eps = DELTA_HALF_WIDTH * grid.h
+        mu = lam + (1.0 - lam) * smoothed_heaviside(hermite(nodes, state.jets["phi"],
+                                                            *phi_at)[0], eps)
+        result = coupled_step(flow, state.flow, mu, x, y, b[0], h[0], config.physics.capillary,
+                              lam, setup.length0, dt, state.multiplier,
+                              config.levelset.linear_tol, gamma=dt / coef.gamma0, drift=drift,
+                              previous=previous)
+        if not result.converged:
+            state.status = Failure("unsolved", state.step * dt, detail=_UNSOLVED).status
+            return
+        if self.scheme.steps == 2:
+            state.previous = state.flow  # u^n, the inertia's u^(n-1) in the next step
+        state.flow, state.multiplier, state.tension = (result.flow, result.multiplier,
+                                                       result.tension)
+        transport = result.flow
+        if self.scheme.steps == 2:  # w^(n+1), the mean velocity of the step
+            old = result.flow if state.drift is None else state.drift
+            transport = FlowState(self.scheme.mean_velocity(old.u, result.flow.u),
+                                  self.scheme.mean_velocity(old.v, result.flow.v),
+                                  result.flow.p)
+            state.drift = transport
+        velocity = partial(velocity_at, grid, transport, wall_speed=flow.wall_speed)
+        state.jets = dict(zip(_JETS, advect_all(nodes, [state.jets[k] for k in _JETS],
+                                                velocity, dt), strict=True))
+        state.step += 1
+        if state.step % config.levelset.reinit_every == 0:
+            state.jets["phi"] = reinitialise(nodes, state.jets["phi"],
+                                             filter_cells=config.levelset.filter_cells)
+            for name in ("cos", "sin"):
+                state.jets[name] = extend(nodes, state.jets["phi"], state.jets[name])
+        self._observe(state)
+
+    def _observe(self, state: _State) -> None:
+        """Steps 1 and 2 at the state's time: recentre the grid, sample and correct the
+        membrane, monitor it, and save the frames that are due."""
+        setup, config = self.setup, self.config
+        t = state.step * config.numerics.dt
+        state.recentre(setup.nodes)
+        try:
+            x, y, labels, area_err = self._membrane(state)
+        except DegenerateShapeError as err:
+            state.status = Failure("degenerate", t, detail=str(err)).status
+            return
+        length_err = float(Curve.from_points(x, y).length) / setup.length0 - 1.0
+        finite = bool(np.all(np.isfinite(x)) and np.all(np.isfinite(y)))
+        failure = check(t, finite, abs(area_err), abs(length_err), config.numerics)
+        if failure is not None:
+            state.status = failure.status
+            return
+        state.x, state.y, state.labels = x, y, labels
+        if state.step % config.output.save_every == 0 or state.step == self.steps:
+            state.frames.add(time=t, positions=np.concatenate([x - state.shift * setup.grid.h, y]),
+                             tension=state.tension, labels=labels, correction=state.correction)
+            state.correction = 0.0
+        every = config.levelset.fields_every
+        if every and state.step % every == 0:
+            back = partial(np.roll, shift=-state.shift, axis=1)  # to the box's own frame
+            uc, vc = _centres_velocity(state.flow)
+            state.frames.add(field_time=t, phi=back(state.jets["phi"].phi), u=back(uc),
+                             v=back(vc))
+
+    def _membrane(self, state: _State) -> tuple[Array, Array, Array, float]:
         """Points, labels and the area error before correction, with the correction made."""
+        setup, nodes = self.setup, self.setup.nodes
         phi = state.jets["phi"]
-        x, y = zero_contour(nodes, phi, n)
+        x, y = zero_contour(nodes, phi, setup.n)
         curve = Curve.from_points(x, y)
         area, length = float(curve.area), float(curve.length)
         shift = (area - setup.area0) / length
@@ -246,102 +324,6 @@ def _run(config: Config, progress: Progress | None, checkpoint: Path | None,
         c = hermite(nodes, state.jets["cos"], x, y)[0]
         s = hermite(nodes, state.jets["sin"], x, y)[0]
         return x, y, np.arctan2(s, c), area / setup.area0 - 1.0
-
-    def save_frame(t: float, x: Array, y: Array, labels: Array, sigma: Array) -> None:
-        frames.time.append(t)
-        frames.positions.append(np.concatenate([x - state.shift * grid.h, y]))
-        frames.tension.append(sigma.copy())
-        frames.labels.append(labels.copy())
-        frames.correction.append(state.correction)
-        state.correction = 0.0
-
-    def save_fields(t: float) -> None:
-        back = partial(np.roll, shift=-state.shift, axis=1)  # to the box's own frame
-        uc, vc = _centres_velocity(state.flow)
-        frames.field_time.append(t)
-        frames.phi.append(back(state.jets["phi"].phi))
-        frames.u.append(back(uc))
-        frames.v.append(back(vc))
-
-    while state.status == "complete":
-        t = state.step * dt
-        state.recentre(nodes)
-        try:
-            x, y, labels, area_err = membrane()
-        except DegenerateShapeError as err:
-            state.status = f"failed: {err} at t = {t:.6g}"
-            break
-        curve = Curve.from_points(x, y)
-        length_err = float(curve.length) / setup.length0 - 1.0
-        if not (np.all(np.isfinite(x)) and np.all(np.isfinite(y))):
-            state.status = f"failed: non-finite membrane at t = {t:.6g}"
-        elif abs(area_err) > num.area_tol:
-            state.status = (f"failed: area error {abs(area_err):.3g} exceeds numerics.area_tol "
-                            f"at t = {t:.6g}")
-        elif abs(length_err) > num.length_tol:
-            state.status = (f"failed: length error {abs(length_err):.3g} exceeds "
-                            f"numerics.length_tol at t = {t:.6g}")
-        if state.status != "complete":
-            break
-        if state.step % config.output.save_every == 0 or state.step == n_steps:
-            save_frame(t, x, y, labels, state.tension)
-        if ls.fields_every and state.step % ls.fields_every == 0:
-            save_fields(t)
-        if state.step == n_steps:
-            break
-        if state.drift is None:  # SBDF1 (and the first step of SBDF2)
-            gamma, drift, phi_at, previous = dt, None, (xc, yc), None
-        else:
-            # SBDF2: the geometry extrapolated by the last transport velocity w^n; the points
-            # keep their labels, which the flow carries with them. They are not redistributed
-            # in arclength: the element lengths of X* carry the stretching of the last step,
-            # which the inextensibility constraint on X^(n+1) then undoes. (Redistributed,
-            # the constraint only asked the new velocity to stretch the membrane as w^n did,
-            # and the steady angle drifted with dt: docs/levelset.md, "Time scheme".)
-            wx, wy = SurfaceForce.on(grid, x, y).read(state.drift.u, state.drift.v[1:-1])
-            x, y = x + dt * wx, y + dt * wy
-            curve = Curve.from_points(x, y)
-            gamma, drift, previous = 2.0 * dt / 3.0, (state.drift.u, state.drift.v), state.previous
-            # The viscosity of the level set carried on by w^n: its value at the feet.
-            w = partial(velocity_at, grid, state.drift, wall_speed=flow.wall_speed)
-            phi_at = trace_back(w, xc, yc, dt)[:2] if lam != 1.0 else (xc, yc)
-        b, h = material_fields([config], labels[None], curve.speed[None])
-        mu = lam + (1.0 - lam) * smoothed_heaviside(hermite(nodes, state.jets["phi"],
-                                                            *phi_at)[0], eps)
-        result = coupled_step(flow, state.flow, mu, x, y, b[0], h[0], phys.capillary, lam,
-                              setup.length0, dt, state.multiplier, ls.linear_tol,
-                              gamma=gamma, drift=drift, previous=previous)
-        if not result.converged:
-            state.status = (f"failed: the coupled solve did not reach levelset.linear_tol at "
-                            f"t = {t:.6g}")
-            break
-        if ls.order == 2:
-            state.previous = state.flow  # u^n, the inertia's u^(n-1) in the next step
-        state.flow, state.multiplier, state.tension = (result.flow, result.multiplier,
-                                                       result.tension)
-        transport = result.flow
-        if ls.order == 2:
-            # w^(n+1) = w^n / 3 + 2 u^(n+1) / 3 (= u^(n+1) after an SBDF1 step)
-            old = result.flow if state.drift is None else state.drift
-            transport = FlowState((old.u + 2.0 * result.flow.u) / 3.0,
-                                  (old.v + 2.0 * result.flow.v) / 3.0, result.flow.p)
-            state.drift = transport
-        velocity = partial(velocity_at, grid, transport, wall_speed=flow.wall_speed)
-        state.jets = dict(zip(_JETS, advect_all(nodes, [state.jets[k] for k in _JETS],
-                                                velocity, dt), strict=True))
-        state.step += 1
-        if state.step % ls.reinit_every == 0:
-            state.jets["phi"] = reinitialise(nodes, state.jets["phi"],
-                                             filter_cells=ls.filter_cells)
-            for name in ("cos", "sin"):
-                state.jets[name] = extend(nodes, state.jets["phi"], state.jets[name])
-        if checkpoint is not None and state.step % num.checkpoint_every == 0:
-            state.save(checkpoint)
-        if progress is not None:
-            progress(state.step / n_steps)
-    if progress is not None:
-        progress(1.0)
-    return _trajectory(config, setup, frames, state.status)
 
 
 def _trajectory(config: Config, setup: _Setup, frames: _Frames, status: str) -> xr.Dataset:
