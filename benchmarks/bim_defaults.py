@@ -1,7 +1,9 @@
 """The boundary-integral engine with its defaults, over the reduced areas users run.
 
 Run: ``python benchmarks/bim_defaults.py [--section grid|convergence|threshold]
-[--processes 2] [--store DIR]`` (about 10, 15 and 10 minutes on two cores). Every run sets
+[--processes 2] [--store DIR]`` (on two cores: the grid about three hours, its wrinkling
+runs at Ca 1e4 reaching N 512; convergence 15 minutes; threshold hours, for its wrinkling
+run at lambda 4.25). Every run sets
 only the physics (and in the grid the initial kind) and t_end; everything else is the
 default (N 64, dt 0.01 as the largest step, ALE points, error-controlled steps).
 

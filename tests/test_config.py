@@ -423,3 +423,14 @@ def test_every_example_configuration_is_valid():
     assert len(examples) >= 10
     for path in examples:
         load_config(path)  # raises ConfigError with the file and field otherwise
+
+
+def test_the_refinement_cap_defaults_to_512_points_or_n():
+    """numerics.max_points: by default max(512, N); below N it is refused."""
+    from mcvesicle.config import Numerics
+
+    assert Numerics().points_limit == 512
+    assert Numerics(points=1024).points_limit == 1024
+    assert Numerics(max_points=64).points_limit == 64
+    with pytest.raises(ValueError, match=r"max_points \(32\) must be at least points \(64\)"):
+        Numerics(max_points=32)

@@ -173,7 +173,7 @@ class Numerics(BaseModel):
     dt: Float = Field(default=0.01, gt=0.0)
     points: Int = Field(default=64, ge=8, le=8192)
     # bim: the run doubles N (up to this) when the membrane outgrows its resolution;
-    # None: max(256, points)
+    # None: max(512, points)
     max_points: Int | None = Field(default=None, ge=8, le=8192)
     modes: Int | None = Field(default=None, ge=2, le=256)
     closure: Literal["area", "paper"] = "area"
@@ -197,8 +197,8 @@ class Numerics(BaseModel):
 
     @property
     def points_limit(self) -> int:
-        """The most points a bim run may refine to (``max_points``, default max(256, N))."""
-        return max(256, self.points) if self.max_points is None else self.max_points
+        """The most points a bim run may refine to (``max_points``, default max(512, N))."""
+        return max(512, self.points) if self.max_points is None else self.max_points
 
     @model_validator(mode="after")
     def _steps(self) -> Numerics:

@@ -207,11 +207,13 @@ def _spectrum_turns_up(xs: Array, length: Array, floor: float) -> NDArray[np.boo
     up there strain units before the area drifts, and below ``floor`` the tail is too small
     to cost accuracy (round-off is flat, not decaying)."""
     n = xs.shape[-1] // 2
-    full = np.abs(np.fft.fft(xs[..., :n] + 1j * xs[..., n:], axis=-1)) / n
-    # |c_k| and |c_-k| for k = 0 .. N/2 - 1 (c_-k sits at index N - k)
-    c = np.maximum(full[..., : n // 2], np.roll(full[..., ::-1], 1, axis=-1)[..., : n // 2])
-    top = c[..., 7 * n // 16:].max(axis=-1)
-    below = c[..., 3 * n // 8: 7 * n // 16].max(axis=-1)
+    a = np.abs(np.fft.fft(xs[..., :n] + 1j * xs[..., n:], axis=-1))  # N |c_k|
+    end, start, half = 7 * n // 16, 3 * n // 8, n // 2
+    # c_k for k >= 0 sits at index k, c_-k at index N - k
+    top = np.maximum(a[..., end:half].max(axis=-1),
+                     a[..., half + 1: n - end + 1].max(axis=-1)) / n
+    below = np.maximum(a[..., start:end].max(axis=-1),
+                       a[..., n - end + 1: n - start + 1].max(axis=-1)) / n
     return (top > below) & (top > floor * length / (2.0 * np.pi))
 
 
