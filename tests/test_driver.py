@@ -12,7 +12,7 @@ from numpy.typing import NDArray
 
 from mcvesicle.config import Numerics
 from mcvesicle.driver import Failure, Frames, check, drive, from_arrays, to_arrays
-from mcvesicle.io import CheckpointError
+from mcvesicle.io import CheckpointError, load_arrays
 
 Array = NDArray[np.float64]
 
@@ -59,7 +59,7 @@ def _state() -> _State:
 def test_a_state_comes_back_from_its_arrays_bitwise(tmp_path):
     """Through a real checkpoint file: arrays keep dtype and bits, scalars their type,
     None stays None, empty lists stay empty, dict keys keep their order."""
-    from mcvesicle.io import load_arrays, save_arrays_atomically
+    from mcvesicle.io import save_arrays_atomically
 
     state = _state()
     path = save_arrays_atomically(tmp_path / "s.ckpt", **to_arrays(state))
@@ -153,7 +153,7 @@ def test_a_killed_run_resumes_from_its_checkpoint_and_ends_bitwise(tmp_path):
     ckpt = tmp_path / "walk.ckpt"
     with pytest.raises(KeyboardInterrupt):
         drive(_Walker(60, stop_at=43), ckpt, checkpoint_every=5)
-    assert from_arrays(_Walk, dict(np.load(ckpt))).step == 40  # the last multiple of 5
+    assert from_arrays(_Walk, load_arrays(ckpt)).step == 40  # the last multiple of 5
     reports: list[float] = []
     resumed = drive(_Walker(60), ckpt, resume=True, progress=reports.append,
                     checkpoint_every=5)
