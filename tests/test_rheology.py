@@ -10,7 +10,7 @@ from mcvesicle.config import parse_config
 from mcvesicle.engines.bim import run_bim
 from mcvesicle.geometry import Curve
 from mcvesicle.membrane import elastic_force
-from mcvesicle.rheology import particle_stress, shear_rheology
+from mcvesicle.rheology import net_force, particle_stress, shear_rheology, suspension_stress
 from mcvesicle.stokes import (
     evaluate_double_layer_off,
     evaluate_single_layer_off,
@@ -78,6 +78,45 @@ def test_particle_stress_sets_the_stresslet_far_field(vesicle):
         errors.append(np.abs(disturbance - stresslet).max() / np.abs(stresslet).max())
     assert errors[1] < 1e-3  # the next order, relative: a / r (measured 8.2e-4)
     assert 9.5 < errors[0] / errors[1] < 10.5  # and it falls like 1/r
+
+
+def test_two_vesicles_pushing_each_other_have_the_stresslet_of_the_suspension_stress(vesicle):
+    """Two membranes with equal and opposite net forces (a contact force between them): far
+    away their disturbance is the stresslet of sum_k (Sigma_k - F_k x_k^T), which the
+    stresslets Sigma_k alone miss by the pair term, and the rotlet A x / (2 pi r^2) of the
+    forces' torque, A the antisymmetric part of sum_k int f x^T ds."""
+    curve, force, velocity, lam = vesicle
+    a = _alpha(128)
+    other = Curve.from_points(0.8 * np.cos(a) + 3.1, 1.1 * np.sin(a) + 1.2)
+    push = np.concatenate([np.exp(-4.0 * (1.0 - np.cos(a - 2.8))), 0.3 * np.exp(
+        -4.0 * (1.0 - np.cos(a - 2.8)))])  # on the side facing the first vesicle
+    on_first = -push * (net_force(other, push) / net_force(curve, push))[
+        np.repeat([0, 1], 128)]  # rescaled per component: F_1 = -F_2
+    f1, f2 = force + on_first, push
+    np.testing.assert_allclose(net_force(curve, f1) + net_force(other, f2), 0.0, atol=1e-12)
+    sigmas = [particle_stress(curve, f1, velocity, lam), particle_stress(other, f2, 0 * f2, 1.0)]
+    centroids = [np.array(c.centroid) for c in (curve, other)]
+    total = suspension_stress(sigmas, centroids, [net_force(curve, f1), net_force(other, f2)])
+    moment = sum(np.einsum("in,jn,n->ij", np.stack([f[:128], f[128:]]), np.stack([c.x, c.y]),
+                           c.speed * 2.0 * np.pi / 128) for c, f in ((curve, f1), (other, f2)))
+    torque = 0.5 * (moment - moment.T)
+    theta = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
+    errors = {}
+    for name, sigma in (("total", total), ("stresslets", sigmas[0] + sigmas[1])):
+        for radius in (1e3, 1e4):
+            d = radius * np.stack([np.cos(theta), np.sin(theta)], axis=-1)
+            disturbance = (evaluate_single_layer_off(curve, f1, d)
+                           + (1.0 - lam) * evaluate_double_layer_off(curve, velocity, d)
+                           + evaluate_single_layer_off(other, f2, d))
+            quad = np.einsum("mi,ij,mj->m", d, sigma, d)
+            stresslet = (np.trace(sigma) * d / (4.0 * np.pi * radius**2)
+                         - d * quad[:, None] / (2.0 * np.pi * radius**4)
+                         + d @ torque.T / (2.0 * np.pi * radius**2))
+            errors[name, radius] = np.abs(disturbance - stresslet).max() / np.abs(
+                stresslet).max()
+    assert errors["total", 1e4] < 1e-3  # the next order, relative (measured 1.5e-4)
+    assert 9.5 < errors["total", 1e3] / errors["total", 1e4] < 10.5  # falls like 1/r
+    assert errors["stresslets", 1e4] > 0.1  # without the pair term it is not the far field
 
 
 def test_particle_stress_does_not_depend_on_the_origin(vesicle):

@@ -15,8 +15,10 @@ from mcvesicle.engines.bim.interactions import (
     contact_force,
     induced_velocity,
 )
+from mcvesicle.engines.bim.rheology import stress_series
 from mcvesicle.errors import ConfigError
 from mcvesicle.geometry import Curve, gaps, nearest_points, upsample_periodic
+from mcvesicle.rheology import force_moment, shear_rheology
 from mcvesicle.stokes import (
     evaluate_double_layer_off,
     evaluate_single_layer_off,
@@ -74,22 +76,27 @@ def test_gaps_measure_distance_and_detect_crossing():
 
 @pytest.mark.parametrize("gap", [1e-3, 1e-2, 0.1, 0.3, 1.0, 3.0])
 def test_the_implicit_pairs_matrices_give_the_zoned_sums(gap, monkeypatch):
-    """PairFlow (the trapezoidal, resampled-and-folded zones as dense matrices, the close
-    zone evaluated) equals Sources.on_vesicles, the compiled zoned sums, for three vesicles
-    of mixed lambda; and so does PairFlow beyond its memory limit, which takes those sums."""
+    """PairFlow (the trapezoidal zones as dense matrices, the nearer rows corrected by
+    resampled sums on as few nodes as their distance allows, the close zone evaluated)
+    equals Sources.on_vesicles, the compiled zoned sums on the source resampled FINE-fold,
+    for three vesicles of mixed lambda and resolved densities; and so does PairFlow beyond
+    its memory limit, which takes those sums."""
     xs = np.stack([_ellipse((0.0, 0.0)), _ellipse((2.6 + gap, 0.0)),
                    _ellipse((1.3, 1.4 + gap))])
-    rng = np.random.default_rng(3)
-    force, velocity = rng.normal(size=(3, 2 * N)), rng.normal(size=(3, 2 * N))
+    t = 2.0 * np.pi * np.arange(N) / N
+    force = np.stack([np.concatenate([np.cos(2.0 * t + k), np.sin(3.0 * t) + 0.2 * np.cos(t)])
+                      for k in range(3)])
+    velocity = np.stack([np.concatenate([0.3 * np.sin(t + k), -0.5 * np.cos(2.0 * t)])
+                         for k in range(3)])
     sources = Sources(xs, np.array([3.0, 1.0, 0.2]))
     want = sources.on_vesicles(force, velocity)
     dense = PairFlow(sources)
-    assert dense.single is not None and dense.double is not None
+    assert dense.stokeslet is not None and dense.double is not None
     got = dense.apply(force, velocity)
     assert np.abs(got - want).max() < 1e-12 * np.abs(want).max()
     monkeypatch.setattr(interactions, "PAIR_MATRIX_BYTES", 0)
     sums = PairFlow(sources)
-    assert sums.single is None
+    assert sums.stokeslet is None
     assert np.array_equal(sums.apply(force, velocity), want)
 
 
@@ -195,6 +202,44 @@ def test_pair_in_shear_keeps_its_symmetry_and_repels(pair):
     assert ca[1, -1] > ca[1, 0] + 0.02  # lifted: 0.5 -> 0.55 (measured)
     gap = a["minimum_gap"].values
     assert gap[0] > 6.0 and 0.0 < gap[-1] < gap[0]
+    # beyond contact range no force joins them: the pair's stress is the sum of the two
+    # stresslets, which the symmetry makes equal
+    assert gap.min() > 0.1
+    eta = a["total_intrinsic_viscosity"].values[1:]
+    assert np.abs(eta - a["intrinsic_viscosity"].values[1:]).max() < 1e-10
+    assert np.abs(eta - b["intrinsic_viscosity"].values[1:]).max() < 1e-10
+
+
+def test_the_contact_force_enters_the_particle_stress():
+    """Two vesicles passing in shear within a contact range of 0.5: at the closest frame the
+    recorded [eta] exceeds the elastic force's alone by the contact force's moment (as
+    recomputed on the frame's positions: the step's is on X*, O(dt^2) away), and the
+    pair's total carries the interparticle term of their equal and opposite forces."""
+    def cfg(x: float, y: float):
+        return parse_config({
+            "engine": "bim", "physics": {"reduced_area": 0.9, "capillary": 10.0},
+            "initial": {"kind": "ellipse", "center": [x, y]},
+            "numerics": {"t_end": 6.0, "points": 32}, "output": {"save_every": 50},
+            "contact": {"range": 0.5, "strength": 10.0}})
+
+    out = run_bim_suspension([cfg(-2.2, 0.4), cfg(2.2, -0.4)])
+    assert out[0].attrs["status"] == "complete"
+    j = int(np.argmin(out[0]["minimum_gap"].values))
+    assert out[0]["minimum_gap"].values[j] < 0.5  # measured 0.445, at t = 5.5
+    xs = np.stack([np.concatenate([d["x"].values[j], d["y"].values[j]]) for d in out])
+    push = contact_force(xs, [], 0.5, 10.0)
+    for d, f in zip(out, push, strict=True):
+        none = np.zeros((d.sizes["time"], 2, 2))
+        stress, area = stress_series(cfg(0.0, 0.0), d["x"].values, d["y"].values,
+                                     d["tension"].values, d["bending"].values,
+                                     d["spontaneous_curvature"].values, none, none)
+        elastic = shear_rheology(stress[j], area[j])[0]
+        curve = Curve.from_points(d["x"].values[j], d["y"].values[j])
+        contact = force_moment(curve, f)[0, 1] / area[j]
+        assert contact > 0.05  # measured 0.077
+        assert abs(d["intrinsic_viscosity"].values[j] - elastic - contact) < 0.02 * contact
+    total = out[0]["total_intrinsic_viscosity"].values[j]
+    assert total < out[0]["intrinsic_viscosity"].values[j] - 0.05  # measured 1.463 to 1.548
 
 
 def test_pair_resume_is_bitwise(tmp_path, pair):

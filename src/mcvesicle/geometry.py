@@ -379,25 +379,41 @@ def points_inside(points: ArrayLike, polygon: ArrayLike) -> NDArray[np.bool_]:
     return np.asarray(((crosses & (x < at)).sum(axis=1) % 2) == 1)
 
 
+#: Segments of a polygon under one bounding box in :func:`nearest_points`.
+NEAREST_CHUNK = 16
+
+
 @numba.njit(cache=True, fastmath=FASTMATH)
 def _nearest_kernel(px: Array, py: Array, owner: NDArray[np.int64], sx: Array, sy: Array,
-                    start: NDArray[np.int64], box: Array, out: Array) -> None:
-    """For each target (px, py), the nearest point of the closed polygons (sx, sy)[start[j]:
-    start[j + 1]] other than its ``owner``'s: out (M, 3) = distance, x, y. A polygon whose
-    bounding box (box, (B, 4)) lies farther than the nearest point so far is skipped."""
+                    chunks: NDArray[np.int64], box: Array, out: Array) -> None:
+    """For each target (px, py), the nearest point of the closed polygons (sx, sy) other
+    than its ``owner``'s: out (M, 3) = distance, x, y. The polygons' segments come in
+    chunks (C, 5) = polygon, first segment, end segment, first and end node of the polygon
+    (segment b joins node b to the next, the last to the first), each inside its bounding
+    box (C, 4). The chunk whose box is nearest is searched first; then only the chunks
+    whose box lies nearer than the nearest point so far."""
+    nc = chunks.shape[0]
+    reach = np.empty(nc)
     for a in range(px.shape[0]):
+        first = -1
+        for c in range(nc):
+            if chunks[c, 0] == owner[a]:
+                reach[c] = np.inf
+                continue
+            ox = max(box[c, 0] - px[a], 0.0, px[a] - box[c, 1])
+            oy = max(box[c, 2] - py[a], 0.0, py[a] - box[c, 3])
+            reach[c] = ox * ox + oy * oy
+            if first < 0 or reach[c] < reach[first]:
+                first = c
         best, bx, by = np.inf, np.nan, np.nan
-        for j in range(start.shape[0] - 1):
-            if j == owner[a]:
+        for step in range(nc + 1):
+            c = first if step == 0 else step - 1
+            if c < 0 or (step > 0 and (c == first or reach[c] >= best)):
                 continue
-            ox = max(box[j, 0] - px[a], 0.0, px[a] - box[j, 1])
-            oy = max(box[j, 2] - py[a], 0.0, py[a] - box[j, 3])
-            if ox * ox + oy * oy >= best:
-                continue
-            lo, hi = start[j], start[j + 1]
-            for b in range(lo, hi):
-                c = b + 1 if b + 1 < hi else lo
-                ex, ey = sx[c] - sx[b], sy[c] - sy[b]
+            lo, hi = chunks[c, 3], chunks[c, 4]
+            for b in range(chunks[c, 1], chunks[c, 2]):
+                e = b + 1 if b + 1 < hi else lo
+                ex, ey = sx[e] - sx[b], sy[e] - sy[b]
                 wx, wy = px[a] - sx[b], py[a] - sy[b]
                 t = min(max((wx * ex + wy * ey) / (ex * ex + ey * ey), 0.0), 1.0)
                 qx, qy = sx[b] + t * ex, sy[b] + t * ey
@@ -415,16 +431,25 @@ def nearest_points(points: ArrayLike, owner: ArrayLike, polygons: list[Array]
     For sampled curves the polygons are their chords: the distance is the curve's to
     O(h^2 kappa) (h the node spacing). Infinite where there is no other polygon."""
     p = np.asarray(points, dtype=float).reshape(-1, 2)
-    sizes = [len(q) for q in polygons]
-    start = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
     src = np.concatenate(polygons) if polygons else np.zeros((0, 2))
-    box = np.array([[q[:, 0].min(), q[:, 0].max(), q[:, 1].min(), q[:, 1].max()]
-                    for q in polygons]).reshape(-1, 4)
+    sizes = np.array([len(q) for q in polygons], dtype=np.int64)
+    ends = np.cumsum(sizes)
+    per = -(-sizes // NEAREST_CHUNK)  # chunks of each polygon
+    polygon = np.repeat(np.arange(len(polygons)), per)
+    lo, hi = (ends - sizes)[polygon], ends[polygon]
+    first = lo + NEAREST_CHUNK * (np.arange(polygon.size) - np.repeat(np.cumsum(per) - per, per))
+    end = np.minimum(first + NEAREST_CHUNK, hi)
+    nodes = first[:, None] + np.arange(NEAREST_CHUNK + 1)  # a chunk's segments' ends
+    nodes = np.where(nodes < hi[:, None], nodes, lo[:, None])  # the last joins the first
+    corners = src[nodes] if polygons else np.zeros((0, 1, 2))
+    boxes = np.stack([corners[..., 0].min(axis=1), corners[..., 0].max(axis=1),
+                      corners[..., 1].min(axis=1), corners[..., 1].max(axis=1)], axis=-1)
+    chunks = np.stack([polygon, first, end, lo, hi], axis=-1)
     out = np.empty((p.shape[0], 3))
     _nearest_kernel(np.ascontiguousarray(p[:, 0]), np.ascontiguousarray(p[:, 1]),
                     np.asarray(owner, dtype=np.int64).reshape(-1),
                     np.ascontiguousarray(src[:, 0]), np.ascontiguousarray(src[:, 1]),
-                    start, box, out)
+                    chunks.reshape(-1, 5), boxes.reshape(-1, 4), out)
     return out[:, 0], out[:, 1:]
 
 
@@ -438,8 +463,11 @@ def gaps(positions: ArrayLike) -> Array:
     owner = np.repeat(np.arange(k), n)
     dist, _ = nearest_points(points, owner, polygons)
     out = dist.reshape(k, n).min(axis=1)
-    reach = 2.0 * max(_largest_step(q) for q in polygons)  # only curves this close can cross
-    lo, hi = xs.reshape(k, 2, n).min(axis=2), xs.reshape(k, 2, n).max(axis=2)
+    curves = xs.reshape(k, 2, n)
+    chords = curves - np.roll(curves, 1, axis=2)
+    # only curves within two chords of each other can cross
+    reach = 2.0 * float(np.hypot(chords[:, 0], chords[:, 1]).max())
+    lo, hi = curves.min(axis=2), curves.max(axis=2)
     for i in map(int, np.flatnonzero(out < reach)):
         for j in range(i + 1, k):
             if ((lo[j] < hi[i] + reach) & (lo[i] < hi[j] + reach)).all() and (
@@ -447,10 +475,6 @@ def gaps(positions: ArrayLike) -> Array:
                     or points_inside(polygons[j], polygons[i]).any()):
                 out[i] = out[j] = -1.0
     return np.asarray(out, dtype=np.float64)
-
-
-def _largest_step(polygon: Array) -> float:
-    return float(np.hypot(*(polygon - np.roll(polygon, 1, axis=0)).T).max())
 
 
 def shape_with_reduced_area(

@@ -320,7 +320,9 @@ def membrane_trajectory(config: Config, time: Sequence[float], positions: Sequen
 
 #: Variables of a suspension's members that every member shares (the run's, not a vesicle's).
 SHARED_VARIABLES: tuple[str, ...] = ("time_step", "steps", "rejected_steps", "points",
-                                     "wall_torque", "relative_viscosity")
+                                     "wall_torque", "relative_viscosity",
+                                     "total_intrinsic_viscosity",
+                                     "total_normal_stress_difference")
 
 
 def suspension_trajectory(members: Sequence[xr.Dataset], config_toml: str,

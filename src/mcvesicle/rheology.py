@@ -24,6 +24,14 @@ In shear u = (y, 0) (unit shear rate) a dilute suspension of area fraction phi h
 effective viscosity ``1 + [eta] phi`` with the intrinsic viscosity ``[eta] = Sigma_xy / A``
 (A the vesicle's area); ``(Sigma_xx - Sigma_yy) / A`` is its first normal-stress difference
 per unit area fraction. A rigid disc has [eta] = 2.
+
+Forces between vesicles (the contact force of a suspension) are part of f. The moment is
+taken about each vesicle's centroid x_k, so that Sigma_k is the vesicle's stresslet; a
+vesicle on which they exert the net force F_k = int f ds adds -F_k x_k^T to the stress of
+the suspension (the interparticle-force stress of Batchelor, J. Fluid Mech. 83 (1977) 97),
+so that the vesicles together give
+``sum_k (Sigma_k - F_k x_k^T)`` (:func:`suspension_stress`), the moment of all their forces
+about one origin; with sum_k F_k = 0 it does not depend on that origin.
 """
 
 from __future__ import annotations
@@ -35,7 +43,8 @@ from .geometry import Curve
 
 Array = NDArray[np.float64]
 
-__all__ = ["force_moment", "particle_stress", "shear_rheology", "strain_moment"]
+__all__ = ["force_moment", "net_force", "particle_stress", "shear_rheology", "strain_moment",
+           "suspension_stress"]
 
 
 def _stacked(q: Array, n: int) -> Array:
@@ -51,6 +60,26 @@ def force_moment(curve: Curve, force: ArrayLike) -> Array:
     ds = curve.speed * (2.0 * np.pi / n)  # trapezoidal weights
     moment = -np.einsum("...in,...jn,...n->...ij", _stacked(np.asarray(force, float), n), x, ds)
     return 0.5 * (moment + np.swapaxes(moment, -1, -2))
+
+
+def net_force(curve: Curve, force: ArrayLike) -> Array:
+    """int f ds (..., 2) for f stacked (..., 2N)."""
+    ds = curve.speed * (2.0 * np.pi / curve.n_points)
+    return np.asarray(np.einsum("...in,...n->...i", _stacked(np.asarray(force, float),
+                                                             curve.n_points), ds),
+                      dtype=np.float64)
+
+
+def suspension_stress(stress: ArrayLike, centroid: ArrayLike, force: ArrayLike) -> Array:
+    """The stress of K vesicles together, sum_k (Sigma_k - F_k x_k^T) symmetrised (the
+    module), for their Sigma_k (K, ..., 2, 2), centroids x_k (K, ..., 2) and net forces
+    F_k (K, ..., 2); x_k from their mean, so that a residual sum_k F_k does not move it."""
+    x = np.asarray(centroid, dtype=float)
+    x = x - x.mean(axis=0)
+    f = np.asarray(force, dtype=float)
+    pair = -np.einsum("k...i,k...j->...ij", f, x)
+    return np.asarray(np.asarray(stress, dtype=float).sum(axis=0)
+                      + 0.5 * (pair + np.swapaxes(pair, -1, -2)), dtype=np.float64)
 
 
 def strain_moment(curve: Curve, velocity: ArrayLike) -> Array:

@@ -83,18 +83,24 @@ def plot_viscosity(ds: xr.Dataset, label: str | None = None, *, ax: Axes | None 
                    ) -> Figure:
     """The run's viscosity against time: ``relative_viscosity`` (a Couette cell: the torque
     on the inner wall over the empty cell's) or ``intrinsic_viscosity`` (one vesicle in
-    shear, or each vesicle of a suspension in shear)."""
+    shear; of a suspension in shear each vesicle's, thin, and ``total_intrinsic_viscosity``,
+    all vesicles' together)."""
     name = next((v for v in ("relative_viscosity", "intrinsic_viscosity") if v in ds), None)
     if name is None:
         raise ValueError("the trajectory has no viscosity: it is recorded in shear flow "
                          "(boundary-integral engine) and between walls")
     fig, ax = _axes(ax)
     values = np.atleast_2d(ds[name].values)
+    total = "total_intrinsic_viscosity" in ds and name == "intrinsic_viscosity"
     for row in values:
-        ax.plot(ds["time"].values, row, lw=1.2, label=label)
+        ax.plot(ds["time"].values, row, lw=0.6 if total else 1.2,
+                color="0.6" if total else None, label=None if total else label)
+    if total:
+        ax.plot(ds["time"].values, ds["total_intrinsic_viscosity"].values, lw=1.6,
+                label=label or "all vesicles together")
     ax.set_xlabel(r"strain $\dot\gamma t$")
     ax.set_ylabel({"relative_viscosity": r"relative viscosity $\eta_r$",
                    "intrinsic_viscosity": r"intrinsic viscosity $[\eta]$"}[name])
-    if label:
+    if label or total:
         ax.legend(loc="best")
     return fig

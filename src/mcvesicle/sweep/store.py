@@ -79,8 +79,9 @@ _ATTRS: dict[str, dict[str, str]] = {
     "area_error": {"long_name": "maximum relative drift of the enclosed area (of any "
                    "vesicle)", "units": "1"},
     "viscosity": {"long_name": "time mean after the discarded transient of "
-                  "relative_viscosity (a Couette cell) or intrinsic_viscosity (one vesicle in "
-                  "shear)", "units": "1"},
+                  "relative_viscosity (a Couette cell), total_intrinsic_viscosity (a "
+                  "suspension in shear) or intrinsic_viscosity (one vesicle in shear)",
+                  "units": "1"},
     "wall_time": {"long_name": "wall-clock time of the run", "units": "s"},
     "file": {"long_name": "run file, relative to the sweep directory"},
 }
@@ -155,7 +156,8 @@ def remove_checkpoints(out_dir: str | os.PathLike[str], ids: Iterable[str]) -> l
 
 def _viscosity(ds: xr.Dataset) -> float:
     """The summary's ``viscosity`` of a run (NaN where the run has none)."""
-    name = next((v for v in ("relative_viscosity", "intrinsic_viscosity")
+    name = next((v for v in ("relative_viscosity", "total_intrinsic_viscosity",
+                             "intrinsic_viscosity")
                  if v in ds and ds[v].dims == ("time",)), None)
     t = ds["time"].values
     if name is None or t.size < 2:

@@ -34,7 +34,6 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.linalg import lapack
 from scipy.sparse.linalg import LinearOperator, gmres
 
 from ...schemes import Coefficients
@@ -47,6 +46,10 @@ Array = NDArray[np.float64]
 #: GMRES restarts after this many iterations, and gives up after RESTARTS restarts.
 RESTART = 60
 RESTARTS = 4
+#: The frozen factors are renewed after a solve that took more than this many iterations
+#: beyond the first solve with them: the coupling takes its own iterations (about ten at
+#: gaps of 0.9), which fresh factors do not remove.
+STALE_ITERATIONS = 2
 
 
 def coupled_step(coef: Coefficients, history: list[Array], physics: Physics, dt: float,
@@ -71,7 +74,8 @@ def _solve_coupled(system: System, pairs: PairFlow, coef: Coefficients,
                    ) -> tuple[Array, bool]:
     """The solution (K, 3N) of the systems with the flow between the vesicles (``pairs``),
     by GMRES (module docstring); and whether it converged. The frozen factors are renewed
-    for the next step after a solve that took more than ``solver.renew_after`` iterations."""
+    for the next step after a solve that did not converge or took more than
+    STALE_ITERATIONS iterations beyond the first solve with them."""
     k, n3 = system.rhs.shape
     n2 = 2 * n3 // 3
     n = n2 // 2
@@ -102,15 +106,8 @@ def _solve_coupled(system: System, pairs: PairFlow, coef: Coefficients,
         out[:, :n2] = dt * pairs.apply(force, velocity)
         return out
 
-    def precondition(y: Array) -> Array:
-        """Each vesicle's frozen LU solve, (K, 3N)."""
-        out = np.empty((k, n3))
-        for i in range(k):
-            out[i], _ = lapack.dgetrs(frozen.lu_t[i].T, frozen.pivots[i], y[i])
-        return out
-
     def apply(y: Array) -> Array:
-        z = precondition(y.reshape(k, n3))
+        z = frozen.solve(y.reshape(k, n3))
         return np.asarray(system.matvec(z) - induced(z, affine=False)).ravel()
 
     guess = np.empty((k, n3))
@@ -126,6 +123,8 @@ def _solve_coupled(system: System, pairs: PairFlow, coef: Coefficients,
                     residual.ravel(), rtol=0.0,
                     atol=solver.tol * float(np.linalg.norm(system.rhs)), restart=RESTART,
                     maxiter=RESTARTS, callback=count, callback_type="pr_norm")
-    if iterations[0] > solver.renew_after:
+    if np.isnan(frozen.fresh).any():
+        frozen.fresh[:] = iterations[0]
+    elif info != 0 or iterations[0] > frozen.fresh.max() + STALE_ITERATIONS:
         frozen.keys[:] = np.nan
-    return guess + precondition(y.reshape(k, n3)), info == 0  # info: on the true residual
+    return guess + frozen.solve(y.reshape(k, n3)), info == 0  # info: on the true residual

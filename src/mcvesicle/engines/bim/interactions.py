@@ -23,10 +23,11 @@ import os
 import numba
 import numpy as np
 from numpy.typing import NDArray
+from scipy.linalg import blas
 
 from ...close_evaluation import FAR, FINE, CloseEvaluator
 from ...geometry import FASTMATH, Curve, nearest_points, resample_fft, resampling_matrix
-from ...stokes import off_curve_matrices, off_curve_sums
+from ...stokes import off_curve_sums
 
 Array = NDArray[np.float64]
 
@@ -43,50 +44,94 @@ def _store(matrix: Array, row: int, col: int, n: int, a: int, b: int, scale: flo
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def _pair_matrices(x: Array, y: Array, dx: Array, dy: Array, speed: Array,
-                   with_double: NDArray[np.bool_], single: Array, double: Array,
-                   nearest: Array) -> None:
-    """The trapezoidal S and D (K 2N, K 2N) from every vesicle j to the nodes of every
-    other i, on the stacked layout of each (rows i 2N + [x; y], columns likewise); D only
-    for the sources ``with_double``; and in nearest (K N, K) the least squared distance
-    from each node (i, a), row i N + a, to the nodes of each other vesicle. The kernels of
-    a pair are computed once for both directions (the Stokeslet and r r^T / r^4 are even in
-    r) and written row by row."""
+def _pair_matrices(x: Array, y: Array, dx: Array, dy: Array, with_double: NDArray[np.bool_],
+                   stokeslet: Array, double: Array, nearest: Array) -> None:
+    """Between the nodes of every two vesicles, on the stacked layout of each (rows
+    i 2N + [x; y], columns likewise): in the blocks below the diagonal of ``stokeslet``
+    (K 2N, K 2N) the Stokeslet -log r I + r r^T / r^2 (even in r and symmetric, so these
+    blocks are the whole matrix); in ``double`` the trapezoidal D from every vesicle j of
+    ``with_double`` to the nodes of every other; and in nearest (K N, K) the least squared
+    distance from each node (i, a), row i N + a, to the nodes of each other vesicle. The
+    kernels of a pair are computed once for both directions of D and written row by row."""
     k, n = x.shape
-    w_s = 1.0 / (2.0 * n)  # (2 pi / N) / (4 pi)
     w_d = 2.0 / n  # (2 pi / N) / pi
-    log_r, xx, xy, yy = np.empty((n, n)), np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    xx, xy, yy = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
     rx, ry, inv = np.empty((n, n)), np.empty((n, n)), np.empty((n, n))
+    to_j = np.empty(n)  # the least r^2 from each node of j to those of i
     for j in range(k):
         cj = 2 * n * j
         for i in range(j + 1, k):
             ri = 2 * n * i
+            to_j[:] = np.inf
             for a in range(n):  # r from node b of j to node a of i
+                to_i = np.inf
                 for b in range(n):
                     ex, ey = x[i, a] - x[j, b], y[i, a] - y[j, b]
                     r2 = ex * ex + ey * ey
                     q = 1.0 / r2
                     rx[a, b], ry[a, b], inv[a, b] = ex, ey, q
-                    log_r[a, b] = -0.5 * np.log(r2)
                     xx[a, b], xy[a, b], yy[a, b] = ex * ex * q, ex * ey * q, ey * ey * q
-                    nearest[i * n + a, j] = min(nearest[i * n + a, j], r2)
-                    nearest[j * n + b, i] = min(nearest[j * n + b, i], r2)
-            for a in range(n):  # j at the nodes of i
-                for b in range(n):
-                    _store(single, ri, cj, n, a, b, w_s * speed[j, b], log_r[a, b] + xx[a, b],
-                           xy[a, b], log_r[a, b] + yy[a, b])
-                if with_double[j]:
+                    log_r = -0.5 * np.log(r2)
+                    _store(stokeslet, ri, cj, n, a, b, 1.0, log_r + xx[a, b], xy[a, b],
+                           log_r + yy[a, b])
+                    to_i = min(to_i, r2)
+                    to_j[b] = min(to_j[b], r2)
+                nearest[i * n + a, j] = to_i
+            for b in range(n):
+                nearest[j * n + b, i] = to_j[b]
+            if with_double[j]:  # j at the nodes of i
+                for a in range(n):
                     for b in range(n):
                         c = w_d * (rx[a, b] * dy[j, b] - ry[a, b] * dx[j, b]) * inv[a, b]
                         _store(double, ri, cj, n, a, b, c, xx[a, b], xy[a, b], yy[a, b])
-            for b in range(n):  # i at the nodes of j: r -> -r
-                for a in range(n):
-                    _store(single, cj, ri, n, b, a, w_s * speed[i, a], log_r[a, b] + xx[a, b],
-                           xy[a, b], log_r[a, b] + yy[a, b])
-                if with_double[i]:
+            if with_double[i]:  # i at the nodes of j: r -> -r
+                for b in range(n):
                     for a in range(n):
                         c = w_d * (ry[a, b] * dx[i, a] - rx[a, b] * dy[i, a]) * inv[a, b]
                         _store(double, cj, ri, n, b, a, c, xx[a, b], xy[a, b], yy[a, b])
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def _near_rows(tx: Array, ty: Array, source: NDArray[np.intp], x: Array, y: Array, dx: Array,
+               dy: Array, speed: Array, single: Array, double: Array, least: Array) -> None:
+    """For each target p (tx, ty) (P,) the trapezoidal S and D rows (P, 2, 2n) from the nodes
+    of its source curve ``source[p]`` of the batch (x, y, ...) (K, n), on the stacked layout
+    (``stokes.off_curve_matrices``'s rows of that target), and in least (P,) its least
+    squared distance to them."""
+    n = x.shape[1]
+    w_s = 1.0 / (2.0 * n)  # (2 pi / N) / (4 pi)
+    w_d = 2.0 / n  # (2 pi / N) / pi
+    for p in range(tx.shape[0]):
+        j = source[p]
+        best = np.inf
+        for b in range(n):
+            rx, ry = tx[p] - x[j, b], ty[p] - y[j, b]
+            r2 = rx * rx + ry * ry
+            best = min(best, r2)
+            a = w_s * speed[j, b]
+            log_r = -0.5 * np.log(r2)
+            xx, xy, yy = rx * rx / r2, rx * ry / r2, ry * ry / r2
+            single[p, 0, b] = a * (log_r + xx)
+            single[p, 0, n + b] = single[p, 1, b] = a * xy
+            single[p, 1, n + b] = a * (log_r + yy)
+            c = w_d * (rx * dy[j, b] - ry * dx[j, b]) / r2
+            double[p, 0, b] = c * xx
+            double[p, 0, n + b] = double[p, 1, b] = c * xy
+            double[p, 1, n + b] = c * yy
+        least[p] = best
+
+
+@numba.njit(cache=True, fastmath=FASTMATH)
+def _least_distance(tx: Array, ty: Array, source: NDArray[np.intp], x: Array, y: Array,
+                    least: Array) -> None:
+    """In least (P,) the least squared distance from each target p (tx, ty) (P,) to the
+    nodes of its source curve ``source[p]`` of the batch (x, y) (K, n)."""
+    for p in range(tx.shape[0]):
+        j = source[p]
+        best = np.inf
+        for b in range(x.shape[1]):
+            best = min(best, (tx[p] - x[j, b]) ** 2 + (ty[p] - y[j, b]) ** 2)
+        least[p] = best
 
 
 def _pair_matrix_bytes() -> int:
@@ -125,13 +170,16 @@ class PairFlow:
     """The flow between the vesicles of a step, sum_{j != i} v_j at each vesicle's nodes,
     as a linear map of the forces and velocities, applied in each iteration.
 
-    While they fit in PAIR_MATRIX_BYTES, S and (1 - lambda_j) D are dense (K 2N, K 2N)
-    matrices on the stacked densities, in the zones of :meth:`Sources.at`: for targets
-    beyond FAR h_j of vesicle j the trapezoidal sums on its nodes; nearer, the sums on j
-    resampled to FINE N nodes composed with the resampling (one (2N)-column block still);
-    for the targets nearer than FAR h_j / FINE zero rows, and the close evaluation in
-    :meth:`apply`. Beyond that size :meth:`apply` takes the compiled sums of
-    :meth:`Sources.on_vesicles`."""
+    While they fit in PAIR_MATRIX_BYTES, the trapezoidal sums of every pair are two dense
+    (K 2N, K 2N) matrices on the stacked densities: S = G W, the symmetric Stokeslet
+    matrix G between the nodes (one triangle stored, applied by BLAS ``dsymv``, which
+    reads just that half) times the diagonal quadrature weights W = h s' / (4 pi); and D,
+    applied to (1 - lambda_j) u_j. The rows of the targets nearer than FAR h_j to vesicle j
+    (the zones of :meth:`Sources.at`) are corrected in :meth:`apply` by small dense blocks,
+    on vesicle j's columns: the sums on j resampled to FINE N nodes composed with the
+    resampling, less the trapezoidal sums; for the targets nearer than FAR h_j / FINE, the
+    trapezoidal sums removed and the close evaluation added. Beyond that size
+    :meth:`apply` takes the compiled sums of :meth:`Sources.on_vesicles`."""
 
     def __init__(self, sources: Sources, buffers: PairBuffers | None = None):
         self.sources = sources
@@ -140,51 +188,79 @@ class PairFlow:
         self.n = n
         with_double = sources.contrast != 0.0
         size = (k * 2 * n) ** 2 * 8 * (2 if with_double.any() else 1)
-        self.single: Array | None = None
+        self.stokeslet: Array | None = None
         self.double: Array | None = None
         self.close: list[tuple[int, NDArray[np.intp], NDArray[np.intp]]] = []
         if k < 2 or size > PAIR_MATRIX_BYTES:
             return
         buffers = buffers or PairBuffers()
-        single = buffers.get("single", (k * 2 * n, k * 2 * n))
+        stokeslet = buffers.get("stokeslet", (k * 2 * n, k * 2 * n))
         double = buffers.get("double:" + "".join("1" if d else "0" for d in with_double),
                              (k * 2 * n, k * 2 * n) if with_double.any() else (1, 1))
         nearest = np.full((k * n, k), np.inf)
-        _pair_matrices(c.x, c.y, c.dx, c.dy, c.speed, with_double, single, double, nearest)
-        m = FINE * n
-        resample_t = resampling_matrix(n, m).T
-        for j in map(int, np.flatnonzero((nearest < sources.thresh[None, :] ** 2).any(0))):
-            node = np.flatnonzero(nearest[:, j] < sources.thresh[j] ** 2)
-            i, a = np.divmod(node, n)
-            points = np.stack([c.x[i, a], c.y[i, a]], axis=-1)
-            fine = sources.fine(j)
-            d2 = ((points[:, None, 0] - fine.x) ** 2 + (points[:, None, 1] - fine.y) ** 2)
-            mid = d2.min(axis=1) >= (sources.thresh[j] / FINE) ** 2
-            columns = 2 * n * j + np.arange(2 * n)
-            for matrix, part in zip((single, double) if with_double[j] else (single,),
-                                    off_curve_matrices(fine, points[mid]), strict=False):
-                rows = 2 * n * i[mid] + a[mid]
-                matrix[np.concatenate([rows, rows + n])[:, None], columns] = np.hstack(
-                    [part[:, :m] @ resample_t, part[:, m:] @ resample_t])
-                rows = 2 * n * i[~mid] + a[~mid]
-                matrix[np.concatenate([rows, rows + n])[:, None], columns] = 0.0
-            if (~mid).any():
-                self.close.append((j, i[~mid], a[~mid]))
-        self.single = single
-        if with_double.any():  # (1 - lambda_j) on the columns of source j
-            double *= np.repeat(sources.contrast, 2 * n)[None, :]
+        _pair_matrices(c.x, c.y, c.dx, c.dy, with_double, stokeslet, double, nearest)
+        self.weight = np.tile(c.speed / (2.0 * n), 2).ravel()  # (2 pi / N) s' / (4 pi)
+        self.contrast = np.repeat(sources.contrast, 2 * n)
+        self._correct_near_rows(nearest)
+        self.stokeslet = stokeslet
+        if with_double.any():
             self.double = double
+
+    def _correct_near_rows(self, nearest: Array) -> None:
+        """The corrections of the rows nearer than FAR h_j to vesicle j (class docstring),
+        from the least squared distances (K N, K) of the nodes to each vesicle's: for each
+        such target p of source j, rows (P, 2) of the stacked output, blocks (P, 2, 2N) on
+        the densities of j, and the close zone's targets grouped by source."""
+        src, c = self.sources, self.sources.curve
+        n = c.n_points
+        node, source = np.nonzero(nearest < src.thresh[None, :] ** 2)
+        i, a = np.divmod(node, n)
+        tx, ty, p = c.x[i, a], c.y[i, a], node.size
+        single, double, least = np.empty((p, 2, 2 * n)), np.empty((p, 2, 2 * n)), np.empty(p)
+        _near_rows(tx, ty, source, c.x, c.y, c.dx, c.dy, c.speed, single, double, least)
+        single, double = -single, -double  # the trapezoidal sums removed
+        fine = src.resampled(FINE)
+        _least_distance(tx, ty, source, fine.x, fine.y, least)
+        # each target takes the fewest nodes, f N for f = 2, 4 or FINE, that put it FAR of
+        # their spacings away (their nodes are among the FINE N ones, none nearer to it);
+        # nearer than FAR h / FINE, the close evaluation
+        with np.errstate(divide="ignore"):
+            reach = src.thresh[source] / np.sqrt(least)
+        factor = np.where(reach > FINE, 0, 2 ** np.ceil(np.log2(np.maximum(reach, 2.0))))
+        for f in map(int, np.unique(factor[factor > 0])):
+            at = factor == f
+            curve, m, q = src.resampled(f), f * n, int(at.sum())
+            part_s, part_d = np.empty((q, 2, 2 * m)), np.empty((q, 2, 2 * m))
+            _near_rows(tx[at], ty[at], source[at], curve.x, curve.y, curve.dx, curve.dy,
+                       curve.speed, part_s, part_d, np.empty(q))
+            resample_t = resampling_matrix(n, m).T  # part (2, 2m) as [part_x R^T, part_y R^T]
+            single[at] += (part_s.reshape(-1, m) @ resample_t).reshape(-1, 2, 2 * n)
+            double[at] += (part_d.reshape(-1, m) @ resample_t).reshape(-1, 2, 2 * n)
+        mid = factor > 0
+        self.near_rows = np.stack([2 * n * i + a, 2 * n * i + n + a], axis=-1)
+        self.near_source = source
+        self.near_single = single
+        self.near_double = (double * src.contrast[source, None, None]
+                            if (src.contrast != 0.0).any() else None)
+        for j in map(int, np.unique(source[~mid])):
+            at = ~mid & (source == j)
+            self.close.append((j, i[at], a[at]))
 
     def apply(self, force: Array, velocity: Array) -> Array:
         """sum_{j != i} v_j at each vesicle's nodes, (K, 2N), for forces and velocities
         (K, 2N)."""
-        if self.single is None:
+        if self.stokeslet is None:
             if force.shape[0] < 2:
                 return np.zeros_like(force)
             return self.sources.on_vesicles(force, velocity)
-        out = self.single @ force.ravel()
+        # the transpose is Fortran-ordered, its upper triangle the stored lower blocks
+        out = blas.dsymv(1.0, self.stokeslet.T, self.weight * force.ravel(), lower=0)
         if self.double is not None:
-            out += self.double @ velocity.ravel()
+            out += self.double @ (self.contrast * velocity.ravel())
+        near = np.einsum("pcm,pm->pc", self.near_single, force[self.near_source])
+        if self.near_double is not None:
+            near += np.einsum("pcm,pm->pc", self.near_double, velocity[self.near_source])
+        out += np.bincount(self.near_rows.ravel(), near.ravel(), out.size)
         out = out.reshape(force.shape)
         src, c, n = self.sources, self.sources.curve, self.n
         for j, i, a in self.close:
@@ -209,7 +285,7 @@ class Sources:
         self.contrast = np.ascontiguousarray(1.0 - viscosity_ratio)
         self.thresh = FAR * self.curve.speed.max(axis=1) * 2.0 * np.pi / n
         self._close: dict[int, CloseEvaluator] = {}
-        self._fine: dict[int, Curve] = {}
+        self._resampled: dict[int, Curve] = {}
         self._one: dict[int, Curve] = {}
 
     def at(self, points: Array, owner: NDArray[np.int64], force: Array, velocity: Array
@@ -244,13 +320,18 @@ class Sources:
                     out[at] += close.double_layer(q[j], points[at], "exterior")
         return out
 
+    def resampled(self, factor: int) -> Curve:
+        """Every vesicle resampled to factor N nodes, (K, factor N) (made once)."""
+        if factor not in self._resampled:
+            m = factor * self.curve.n_points
+            self._resampled[factor] = Curve.from_points(resample_fft(self.curve.x, m),
+                                                        resample_fft(self.curve.y, m))
+        return self._resampled[factor]
+
     def fine(self, j: int) -> Curve:
         """Vesicle j resampled to FINE N nodes."""
-        if j not in self._fine:
-            m = FINE * self.curve.n_points
-            self._fine[j] = Curve.from_points(resample_fft(self.curve.x[j], m),
-                                              resample_fft(self.curve.y[j], m))
-        return self._fine[j]
+        f = self.resampled(FINE)
+        return Curve(f.x[j], f.y[j], f.dx[j], f.dy[j], f.speed[j], f.curvature[j])
 
     def one(self, j: int) -> Curve:
         """Vesicle j alone."""

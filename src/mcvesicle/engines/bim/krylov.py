@@ -63,6 +63,14 @@ def _lu_solve(lu_t: Array, pivots: NDArray[np.int32], b: Array, flags: NDArray[n
     return x
 
 
+@numba.njit(cache=True)
+def _lu_solve_batch(lu_t: Array, pivots: NDArray[np.int32], b: Array, out: Array) -> None:
+    """out[k] = M0_k^-1 b[k] for each system k (:func:`_lu_solve`)."""
+    flags, size, one = _blas_args(b.shape[1])
+    for k in range(b.shape[0]):
+        out[k] = _lu_solve(lu_t[k], pivots[k], b[k], flags, size, one)
+
+
 @dataclass(frozen=True)
 class BatchedGmresResult:
     """K systems solved together by :func:`gmres`."""
@@ -233,21 +241,30 @@ class FrozenLU:
 
     ``keys`` records, per system, the step size and the scheme coefficient of that step:
     another step (start-up, last step) changes M by O(1), so the factors are renewed.
+    ``fresh`` records the iterations of the first coupled solve with these factors
+    (:mod:`.coupling`; NaN before one).
     """
 
     lu_t: Array  # (K, n, n): per system, getrf's column-major array, transposed
     pivots: NDArray[np.int32]  # (K, n)
     keys: Array  # (K, 2)
+    fresh: Array  # (K,)
 
     @classmethod
     def empty(cls, k: int, n: int) -> FrozenLU:
         """No factors yet for K systems of size n: every system is stale."""
         return cls(np.zeros((k, n, n)), np.zeros((k, n), dtype=np.int32),
-                   np.full((k, 2), np.nan))
+                   np.full((k, 2), np.nan), np.full(k, np.nan))
 
     def stale(self, key: tuple[float, float]) -> NDArray[np.bool_]:
         """Systems whose factors were made for another step (or not yet at all)."""
         return (self.keys[:, 0] != key[0]) | (self.keys[:, 1] != key[1])
+
+    def solve(self, b: Array) -> Array:
+        """Each system's solve with its factors, M0_k^-1 b[k], for b (K, n)."""
+        out = np.empty_like(b)
+        _lu_solve_batch(self.lu_t, self.pivots, np.ascontiguousarray(b), out)
+        return out
 
     def renew(self, matrices: Array, key: tuple[float, float], which: NDArray[np.bool_]
               ) -> None:
@@ -260,6 +277,7 @@ class FrozenLU:
             lu, self.pivots[i], _ = lapack.dgetrf(matrix)
             self.lu_t[i] = lu.T
             self.keys[i] = key
+            self.fresh[i] = np.nan
 
 
 def gmres(factors: tuple[Array, ...], gamma0: float, dt: float, frozen: FrozenLU,

@@ -34,7 +34,13 @@ from ...geometry import Curve, gaps, upsample_periodic
 from ...initial import initial_points
 from ...io import CheckpointError, membrane_trajectory
 from ...membrane import MaterialFields, elastic_force
-from ...rheology import strain_moment
+from ...rheology import (
+    force_moment,
+    net_force,
+    shear_rheology,
+    strain_moment,
+    suspension_stress,
+)
 from ...schemes import SBDF1, Coefficients, scheme_for
 from ...stokes import apply_single_layer
 from ...suspension import check_placement
@@ -50,7 +56,7 @@ from .points import (
     reparametrize,
     spectrum_turns_up,
 )
-from .rheology import shear_series
+from .rheology import stress_series
 from .solver import (
     LinearSolver,
     Physics,
@@ -86,6 +92,10 @@ class _Frames(Frames):
     # int (u n^T + n u^T) ds of the step's membrane velocity, (K, 2, 2) each (rheology.py);
     # zero when lambda = 1, where the stress does not need it
     strain: list[Array] = field(default_factory=list)
+    # the step's contact force: -int f x^T ds about each centroid (K, 2, 2) symmetrised, and
+    # int f ds (K, 2), at X* (rheology.py); zero without one
+    contact_moment: list[Array] = field(default_factory=list)
+    contact_force: list[Array] = field(default_factory=list)
     gap: list[Array] = field(default_factory=list)  # (K,) each: to the nearest other vesicle
     torque: list[Array] = field(default_factory=list)  # (inner walls,): on each, by the fluid
 
@@ -214,16 +224,18 @@ def _add_azimuthal_inclination(ds: xr.Dataset, centre: Array) -> None:
                      "positive)", "units": "rad"})
 
 
-def _add_shear_rheology(ds: xr.Dataset, config: Config, strain: Array) -> None:
-    """The intrinsic viscosity and normal-stress difference of each frame (:mod:`.rheology`)."""
-    eta, n1 = shear_series(config, ds["x"].values, ds["y"].values, ds["tension"].values,
-                           ds["bending"].values, ds["spontaneous_curvature"].values, strain)
-    ds["intrinsic_viscosity"] = ("time", eta, {
-        "long_name": "intrinsic viscosity [eta] = Sigma_xy / (eta_0 shear_rate A)",
+def _add_shear_rheology(ds: xr.Dataset, stress: Array, area: Array, prefix: str = "",
+                        of: str = "") -> None:
+    """The intrinsic viscosity and normal-stress difference of each frame from the stress
+    (frames, 2, 2) and area (frames,) (:mod:`mcvesicle.rheology`): ``prefix`` names them,
+    ``of`` says whose they are."""
+    eta, n1 = shear_rheology(stress, area)
+    ds[prefix + "intrinsic_viscosity"] = ("time", eta, {
+        "long_name": f"intrinsic viscosity [eta] = Sigma_xy / (eta_0 shear_rate A){of}",
         "units": "1"})
-    ds["normal_stress_difference"] = ("time", n1, {
-        "long_name": "first normal-stress difference (Sigma_xx - Sigma_yy) / "
-                     "(eta_0 shear_rate A)", "units": "1"})
+    ds[prefix + "normal_stress_difference"] = ("time", n1, {
+        "long_name": f"first normal-stress difference (Sigma_xx - Sigma_yy) / "
+                     f"(eta_0 shear_rate A){of}", "units": "1"})
 
 
 def run_bim_ensemble(
@@ -324,6 +336,8 @@ class _Stepper:
         self.walls = walls
         self.wall_velocity = [np.asarray(u, dtype=float) for u in wall_velocity]
         self.wall_flow: WallFlow | None = None  # the last attempt's
+        self.contact_moment: tuple[Array, Array] | None = None  # the last attempt's contact
+        # force's moment and net force (_Frames)
         self.outlet = _outlets(walls, self.wall_velocity)
         self.pair_buffers = PairBuffers()
         self.coupled = interacting or walls is not None  # one failure stops all
@@ -362,7 +376,7 @@ class _Stepper:
         state.frames.add(time=0.0, positions=x0, tension=np.full((k, n), np.nan),  # no
                          labels=labels0, step_size=0.0, steps=0, rejected=0, points=n,  # tension
                          strain=np.full((k, 2, 2), np.nan),  # nor velocity yet
-                         gap=self._gaps(x0), torque=self._torque())
+                         **self._contact_frame(), gap=self._gaps(x0), torque=self._torque())
         state.level = self.numerics.startup if self.scheme.order > 1 else 0
         state.area_prev, state.length_prev = self.area0.copy(), self.length0.copy()
         self._follow(state)
@@ -439,8 +453,8 @@ class _Stepper:
             state.frames.add(time=t, positions=state.history[0], tension=sigma,
                              labels=state.labels, step_size=state.smallest, steps=state.step,
                              rejected=state.rejected, points=self.n,
-                             strain=self._strain(state), gap=self._gaps(state.history[0]),
-                             torque=self._torque())
+                             strain=self._strain(state), **self._contact_frame(),
+                             gap=self._gaps(state.history[0]), torque=self._torque())
             state.smallest = np.inf
         outgrew = self._outgrown(state, t, area, length, live) if self.refining else (
             np.zeros(self.k, dtype=bool))
@@ -489,6 +503,7 @@ class _Stepper:
         empty = 0.0  # the torque on the one inner wall of the cell without vesicles
         if self.walls is not None and len(self.walls.inner) == 1:
             empty = float(self.walls.solve(self.wall_velocity).torque_on_walls[0])
+        stresses: list[tuple[Array, Array]] = []
         for i, (ds, config) in enumerate(zip(out, self.configs, strict=True)):
             end = ds.sizes["time"]
             if self.coupled:
@@ -512,8 +527,15 @@ class _Stepper:
                                          "without vesicles: the suspension's relative "
                                          "viscosity in a Couette cell", "units": "1"})
             if config.physics.flow == "shear":
-                strain = np.stack([s[i] for s in frames.strain])[: ds.sizes["time"]]
-                _add_shear_rheology(ds, config, strain)
+                stress, area = stress_series(
+                    config, ds["x"].values, ds["y"].values, ds["tension"].values,
+                    ds["bending"].values, ds["spontaneous_curvature"].values,
+                    np.stack([s[i] for s in frames.strain])[:end],
+                    np.stack([c[i] for c in frames.contact_moment])[:end])
+                _add_shear_rheology(ds, stress, area)
+                stresses.append((stress, area))
+        if self.interacting and len(stresses) == self.k:
+            self._add_total_rheology(out, stresses, frames)
         if not np.isnan(state.outlet_time):
             for ds in out:
                 ds.attrs["ended"] = (f"at t = {state.outlet_time:.6g}: vesicle "
@@ -526,6 +548,26 @@ class _Stepper:
                     f"(numerics.max_points): its spectrum turned up at its end or its area "
                     f"or length drifted beyond the tolerance; a larger max_points resolves it")
         return out
+
+    @staticmethod
+    def _add_total_rheology(out: list[xr.Dataset], stresses: list[tuple[Array, Array]],
+                            frames: _Frames) -> None:
+        """The suspension's intrinsic viscosity and normal-stress difference, the stress of
+        all vesicles together (:func:`mcvesicle.rheology.suspension_stress`) over their
+        area, in every Trajectory (NaN where a vesicle has no frame)."""
+        m = len(frames.time)
+        stress, area, centroid = np.full((len(out), m, 2, 2), np.nan), np.full(
+            (len(out), m), np.nan), np.full((len(out), m, 2), np.nan)
+        for i, (ds, (s, a)) in enumerate(zip(out, stresses, strict=True)):
+            end = ds.sizes["time"]
+            stress[i, :end], area[i, :end] = s, a
+            centroid[i, :end] = np.stack([ds["center_x"].values, ds["center_y"].values], -1)
+        force = np.stack(frames.contact_force, axis=1)
+        total = suspension_stress(stress, centroid, force)
+        for ds in out:
+            end = ds.sizes["time"]
+            _add_shear_rheology(ds, total[:end], area.sum(axis=0)[:end], "total_",
+                                " of all vesicles together, A their total area")
 
     # -- the parts of a step
 
@@ -634,6 +676,11 @@ class _Stepper:
                 state.labels = np.where(live, labels, state.labels)
         return sigma
 
+    def _contact_frame(self) -> dict[str, Array]:
+        """The frame's record of the last attempt's contact force (_Frames)."""
+        moment, force = self.contact_moment or (np.zeros((self.k, 2, 2)), np.zeros((self.k, 2)))
+        return {"contact_moment": moment, "contact_force": force}
+
     def _strain(self, state: _State) -> Array:
         """The strain moment of the accepted step's velocity, (K, 2, 2)."""
         if self.physics.unit_viscosity or not state.velocity:
@@ -669,8 +716,10 @@ class _Stepper:
         xs = np.concatenate([curve.x, curve.y], axis=-1)
         out = np.zeros_like(xs)
         push = self._contact(xs)
+        self.contact_moment = None
         if push is not None:
             out += apply_single_layer(curve, push)
+            self.contact_moment = force_moment(curve, push), net_force(curve, push)
         if self.walls is not None:
             data = [u.copy() for u in self.wall_velocity]
             if state.force:  # the walls hold against the vesicles' flow too
