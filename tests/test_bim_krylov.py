@@ -81,7 +81,10 @@ def test_gmres_leaves_inactive_systems_and_reports_failure():
 
 
 def test_gmres_and_direct_runs_agree():
-    cfg = _config(points=64, t_end=2.0)
+    """Fixed steps: under the error control the start-up's drifts (6e-13 in a step of
+    2.4e-6) lie near the solvers' tolerance, so the two may take different steps, and then
+    agree only to the scheme's error (6e-7 here)."""
+    cfg = _config(points=64, t_end=2.0, adaptive=False)
     a = run_bim(cfg)
     b = run_bim(cfg.replace({"numerics.linear_solver": "direct"}))
     assert a.attrs["status"] == b.attrs["status"] == "complete"

@@ -176,9 +176,10 @@ class PairFlow:
     reads just that half) times the diagonal quadrature weights W = h s' / (4 pi); and D,
     applied to (1 - lambda_j) u_j. The rows of the targets nearer than FAR h_j to vesicle j
     (the zones of :meth:`Sources.at`) are corrected in :meth:`apply` by small dense blocks,
-    on vesicle j's columns: the sums on j resampled to FINE N nodes composed with the
-    resampling, less the trapezoidal sums; for the targets nearer than FAR h_j / FINE, the
-    trapezoidal sums removed and the close evaluation added. Beyond that size
+    on vesicle j's columns: the sums on j resampled to f N nodes composed with the
+    resampling, less the trapezoidal sums, f the least of 2, 4 and FINE that puts the target
+    FAR of their spacings away; for the targets nearer than FAR h_j / FINE, the trapezoidal
+    sums removed and the close evaluation added. Beyond that size
     :meth:`apply` takes the compiled sums of :meth:`Sources.on_vesicles`."""
 
     def __init__(self, sources: Sources, buffers: PairBuffers | None = None):

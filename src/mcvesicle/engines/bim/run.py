@@ -112,10 +112,11 @@ class _State:
     """Everything a run needs to continue: the history [X^n, X^(n-1)] (K, 2N), the last step
     size, the step index, the material labels and length elements of the points, the status
     of each vesicle and the frame count at which it stopped, the saved frames, and the
-    linear solver's state (the last multiplier, GMRES's initial guess, and its
-    frozen preconditioner). With ALE points (``numerics.tangential_velocity = "ale"``) also
-    the history [Phi^n, Phi^(n-1)] of the arclength by which the material has slid past the
-    points, and the sliding speed c of the next step, (K,) each. The step controller's
+    linear solver's state (the last two multipliers, whose extrapolation is GMRES's initial
+    guess, and its frozen preconditioner). With ALE points
+    (``numerics.tangential_velocity = "ale"``) also the history [Phi^n, Phi^(n-1)] of the
+    arclength by which the material has slid past the points, and the sliding speed c of
+    the next step, (K,) each. The step controller's
     state: the level, the time in ticks, the area and length of the last accepted step, and
     what it knows of the step being tried (:class:`.timestepping.StepControl`); and the
     reference from which the drift that doubles N is measured. N is that of the history.
@@ -127,7 +128,7 @@ class _State:
     status: list[str]
     stopped: list[int]
     frozen: FrozenLU
-    multiplier: Array
+    multiplier: list[Array]  # [sigma^n, sigma^(n-1)] (K, N) each, as far as solved
     solved: NDArray[np.bool_]  # did the last step's linear solve converge, (K,)
     phase: list[Array]
     slide: Array
@@ -368,7 +369,7 @@ class _Stepper:
         k, n, x0, labels0 = self.k, self.n, self.x0, self.labels0
         state = _State([x0, x0], labels=labels0, stretch=self.curve0.speed,
                        status=["complete"] * k, stopped=[-1] * k,
-                       frozen=FrozenLU.empty(k, 3 * n), multiplier=np.zeros((k, n)),
+                       frozen=FrozenLU.empty(k, 3 * n), multiplier=[],
                        solved=np.ones(k, dtype=bool), phase=[np.zeros(k), np.zeros(k)],
                        slide=np.zeros(k), reference_area=self.area0.copy(),
                        reference_length=self.length0.copy(), reference_time=0.0,
@@ -609,7 +610,7 @@ class _Stepper:
         state.history = [positions_at(x, alpha) for x in state.history]
         state.stretch = upsample_periodic(state.stretch, n)
         state.labels = labels_at(state.labels, alpha)
-        state.multiplier = upsample_periodic(state.multiplier, n)
+        state.multiplier = [upsample_periodic(m, n) for m in state.multiplier]
         state.velocity = [positions_at(u, alpha) for u in state.velocity]
         state.force = [positions_at(f, alpha) for f in state.force]
         state.frozen = FrozenLU.empty(k, 3 * n)
@@ -643,20 +644,25 @@ class _Stepper:
         external, push = (self._external(state, coef, sources) if sources is not None
                           else (None, None))
         slide = None if sliding is None else state.slide
+        # the multiplier extrapolated linearly to t^(n+1): in a suspension its error sets
+        # how many iterations the coupling takes
+        guess = state.multiplier[0] if state.multiplier else np.zeros((self.k, self.n))
+        if len(state.multiplier) == 2:
+            guess = guess + (h / state.h_prev) * (guess - state.multiplier[1])
         if sources is not None and self.interacting:
             result = coupled_step(coef, state.history, self.physics, h, self.solver,
-                                  state.frozen, state.multiplier, sources, slide, external,
+                                  state.frozen, guess, sources, slide, external,
                                   push, self.pair_buffers)
         else:
             result = step(coef, state.history, self.physics, h, self.solver, state.frozen,
-                          state.multiplier, active, slide, external)
+                          guess, active, slide, external)
         x_new, sigma = result.positions, result.tension
         state.velocity = [result.velocity, *state.velocity[:1]]
         if self.walls is not None:
             state.force = [elastic_force(curve_of(x_new), self.physics.bending,
                                          self.physics.curvature, sigma, self.physics.capillary),
                            *state.force[:1]]
-        state.multiplier = result.multiplier
+        state.multiplier = [result.multiplier, *state.multiplier[:1]]
         state.solved = result.converged
         if self.numerics.filter:
             x_new = filter_positions(x_new, h)
