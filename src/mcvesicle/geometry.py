@@ -459,22 +459,26 @@ def gaps(positions: ArrayLike) -> Array:
     xs = np.asarray(positions, dtype=float)
     k, n = xs.shape[0], xs.shape[-1] // 2
     polygons = [np.stack([x[:n], x[n:]], axis=-1) for x in xs]
-    points = np.concatenate(polygons)
-    owner = np.repeat(np.arange(k), n)
-    dist, _ = nearest_points(points, owner, polygons)
+    dist, _ = nearest_points(np.concatenate(polygons), np.repeat(np.arange(k), n), polygons)
     out = dist.reshape(k, n).min(axis=1)
-    curves = xs.reshape(k, 2, n)
-    chords = curves - np.roll(curves, 1, axis=2)
-    # only curves within two chords of each other can cross
-    reach = 2.0 * float(np.hypot(chords[:, 0], chords[:, 1]).max())
-    lo, hi = curves.min(axis=2), curves.max(axis=2)
-    for i in map(int, np.flatnonzero(out < reach)):
-        for j in range(i + 1, k):
-            if ((lo[j] < hi[i] + reach) & (lo[i] < hi[j] + reach)).all() and (
-                    points_inside(polygons[i], polygons[j]).any()
-                    or points_inside(polygons[j], polygons[i]).any()):
-                out[i] = out[j] = -1.0
+    out[crossed(xs)] = -1.0
     return np.asarray(out, dtype=np.float64)
+
+
+def crossed(positions: ArrayLike) -> NDArray[np.bool_]:
+    """Whether a point of each of K closed curves (K, 2N), stacked [x; y], lies inside
+    another, (K,): only curves whose bounding boxes overlap are tested."""
+    xs = np.asarray(positions, dtype=float)
+    k, n = xs.shape[0], xs.shape[-1] // 2
+    curves = xs.reshape(k, 2, n)
+    lo, hi = curves.min(axis=2), curves.max(axis=2)
+    out = np.zeros(k, dtype=bool)
+    overlap = ((lo[:, None] < hi[None, :]) & (lo[None, :] < hi[:, None])).all(axis=-1)
+    for i, j in zip(*np.nonzero(np.triu(overlap, 1)), strict=True):
+        p, q = curves[i].T, curves[j].T
+        if points_inside(p, q).any() or points_inside(q, p).any():
+            out[i] = out[j] = True
+    return out
 
 
 def shape_with_reduced_area(

@@ -25,9 +25,12 @@ _KEYS = "#keys"  # the entry holding a dict's keys, in order
 
 
 def to_arrays(state: object, prefix: str = "") -> dict[str, np.ndarray]:
-    """Every field of the dataclass ``state`` as an array named by its path."""
+    """Every field of the dataclass ``state`` as an array named by its path, but those
+    marked ``metadata={"checkpoint": False}`` (a cache rebuilt from the others)."""
     out: dict[str, np.ndarray] = {}
     for f in dataclasses.fields(state):  # type: ignore[arg-type]
+        if not f.metadata.get("checkpoint", True):
+            continue
         value = getattr(state, f.name)
         if isinstance(state, Frames) and isinstance(value, list):
             out[prefix + f.name] = state.stacked(f.name)  # new frames stacked only

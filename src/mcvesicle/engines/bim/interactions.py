@@ -62,6 +62,7 @@ def _pair_matrices(x: Array, y: Array, dx: Array, dy: Array, with_double: NDArra
         cj = 2 * n * j
         for i in range(j + 1, k):
             ri = 2 * n * i
+            keep = with_double[i] or with_double[j]  # the kernels for D
             to_j[:] = np.inf
             for a in range(n):  # r from node b of j to node a of i
                 to_i = np.inf
@@ -69,11 +70,12 @@ def _pair_matrices(x: Array, y: Array, dx: Array, dy: Array, with_double: NDArra
                     ex, ey = x[i, a] - x[j, b], y[i, a] - y[j, b]
                     r2 = ex * ex + ey * ey
                     q = 1.0 / r2
-                    rx[a, b], ry[a, b], inv[a, b] = ex, ey, q
-                    xx[a, b], xy[a, b], yy[a, b] = ex * ex * q, ex * ey * q, ey * ey * q
+                    kxx, kxy, kyy = ex * ex * q, ex * ey * q, ey * ey * q
+                    if keep:
+                        rx[a, b], ry[a, b], inv[a, b] = ex, ey, q
+                        xx[a, b], xy[a, b], yy[a, b] = kxx, kxy, kyy
                     log_r = -0.5 * np.log(r2)
-                    _store(stokeslet, ri, cj, n, a, b, 1.0, log_r + xx[a, b], xy[a, b],
-                           log_r + yy[a, b])
+                    _store(stokeslet, ri, cj, n, a, b, 1.0, log_r + kxx, kxy, log_r + kyy)
                     to_i = min(to_i, r2)
                     to_j[b] = min(to_j[b], r2)
                 nearest[i * n + a, j] = to_i
@@ -93,11 +95,12 @@ def _pair_matrices(x: Array, y: Array, dx: Array, dy: Array, with_double: NDArra
 
 @numba.njit(cache=True, fastmath=FASTMATH)
 def _near_rows(tx: Array, ty: Array, source: NDArray[np.intp], x: Array, y: Array, dx: Array,
-               dy: Array, speed: Array, single: Array, double: Array, least: Array) -> None:
-    """For each target p (tx, ty) (P,) the trapezoidal S and D rows (P, 2, 2n) from the nodes
-    of its source curve ``source[p]`` of the batch (x, y, ...) (K, n), on the stacked layout
-    (``stokes.off_curve_matrices``'s rows of that target), and in least (P,) its least
-    squared distance to them."""
+               dy: Array, speed: Array, with_double: bool, single: Array, double: Array,
+               least: Array) -> None:
+    """For each target p (tx, ty) (P,) the trapezoidal S and (if ``with_double``) D rows
+    (P, 2, 2n) from the nodes of its source curve ``source[p]`` of the batch (x, y, ...)
+    (K, n), on the stacked layout (``stokes.off_curve_matrices``'s rows of that target),
+    and in least (P,) its least squared distance to them."""
     n = x.shape[1]
     w_s = 1.0 / (2.0 * n)  # (2 pi / N) / (4 pi)
     w_d = 2.0 / n  # (2 pi / N) / pi
@@ -114,6 +117,8 @@ def _near_rows(tx: Array, ty: Array, source: NDArray[np.intp], x: Array, y: Arra
             single[p, 0, b] = a * (log_r + xx)
             single[p, 0, n + b] = single[p, 1, b] = a * xy
             single[p, 1, n + b] = a * (log_r + yy)
+            if not with_double:
+                continue
             c = w_d * (rx * dy[j, b] - ry * dx[j, b]) / r2
             double[p, 0, b] = c * xx
             double[p, 0, n + b] = double[p, 1, b] = c * xy
@@ -218,7 +223,9 @@ class PairFlow:
         i, a = np.divmod(node, n)
         tx, ty, p = c.x[i, a], c.y[i, a], node.size
         single, double, least = np.empty((p, 2, 2 * n)), np.empty((p, 2, 2 * n)), np.empty(p)
-        _near_rows(tx, ty, source, c.x, c.y, c.dx, c.dy, c.speed, single, double, least)
+        contrast = bool((src.contrast != 0.0).any())
+        _near_rows(tx, ty, source, c.x, c.y, c.dx, c.dy, c.speed, contrast, single, double,
+                   least)
         single, double = -single, -double  # the trapezoidal sums removed
         fine = src.resampled(FINE)
         _least_distance(tx, ty, source, fine.x, fine.y, least)
@@ -233,16 +240,16 @@ class PairFlow:
             curve, m, q = src.resampled(f), f * n, int(at.sum())
             part_s, part_d = np.empty((q, 2, 2 * m)), np.empty((q, 2, 2 * m))
             _near_rows(tx[at], ty[at], source[at], curve.x, curve.y, curve.dx, curve.dy,
-                       curve.speed, part_s, part_d, np.empty(q))
+                       curve.speed, contrast, part_s, part_d, np.empty(q))
             resample_t = resampling_matrix(n, m).T  # part (2, 2m) as [part_x R^T, part_y R^T]
             single[at] += (part_s.reshape(-1, m) @ resample_t).reshape(-1, 2, 2 * n)
-            double[at] += (part_d.reshape(-1, m) @ resample_t).reshape(-1, 2, 2 * n)
+            if contrast:
+                double[at] += (part_d.reshape(-1, m) @ resample_t).reshape(-1, 2, 2 * n)
         mid = factor > 0
         self.near_rows = np.stack([2 * n * i + a, 2 * n * i + n + a], axis=-1)
         self.near_source = source
         self.near_single = single
-        self.near_double = (double * src.contrast[source, None, None]
-                            if (src.contrast != 0.0).any() else None)
+        self.near_double = double * src.contrast[source, None, None] if contrast else None
         for j in map(int, np.unique(source[~mid])):
             at = ~mid & (source == j)
             self.close.append((j, i[at], a[at]))

@@ -15,7 +15,7 @@ depend on the others in a batch (batched runs equal separate runs bitwise).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import llvmlite.binding as llvm
 import numba
@@ -61,14 +61,6 @@ def _lu_solve(lu_t: Array, pivots: NDArray[np.int32], b: Array, flags: NDArray[n
     _dtrsv(flags[1:].ctypes, flags[2:].ctypes, flags[2:].ctypes, size.ctypes, lu_t.ctypes,
            size.ctypes, x.ctypes, one.ctypes)
     return x
-
-
-@numba.njit(cache=True)
-def _lu_solve_batch(lu_t: Array, pivots: NDArray[np.int32], b: Array, out: Array) -> None:
-    """out[k] = M0_k^-1 b[k] for each system k (:func:`_lu_solve`)."""
-    flags, size, one = _blas_args(b.shape[1])
-    for k in range(b.shape[0]):
-        out[k] = _lu_solve(lu_t[k], pivots[k], b[k], flags, size, one)
 
 
 @dataclass(frozen=True)
@@ -242,13 +234,15 @@ class FrozenLU:
     ``keys`` records, per system, the step size and the scheme coefficient of that step:
     another step (start-up, last step) changes M by O(1), so the factors are renewed.
     ``fresh`` records the iterations of the first coupled solve with these factors
-    (:mod:`.coupling`; NaN before one).
+    (:mod:`.coupling`; NaN before one); ``inverse`` the inverses :meth:`solve` makes from
+    the factors, not checkpointed.
     """
 
     lu_t: Array  # (K, n, n): per system, getrf's column-major array, transposed
     pivots: NDArray[np.int32]  # (K, n)
     keys: Array  # (K, 2)
     fresh: Array  # (K,)
+    inverse: Array | None = field(default=None, metadata={"checkpoint": False})
 
     @classmethod
     def empty(cls, k: int, n: int) -> FrozenLU:
@@ -261,10 +255,13 @@ class FrozenLU:
         return (self.keys[:, 0] != key[0]) | (self.keys[:, 1] != key[1])
 
     def solve(self, b: Array) -> Array:
-        """Each system's solve with its factors, M0_k^-1 b[k], for b (K, n)."""
-        out = np.empty_like(b)
-        _lu_solve_batch(self.lu_t, self.pivots, np.ascontiguousarray(b), out)
-        return out
+        """Each system's solve with its factors, M0_k^-1 b[k], for b (K, n): by the inverses
+        (made from the factors at the first solve after a renewal, and kept outside the
+        checkpoint), one batched product instead of K pairs of triangular solves."""
+        if self.inverse is None:
+            self.inverse = np.stack([lapack.dgetri(lu.T, piv)[0] for lu, piv in
+                                     zip(self.lu_t, self.pivots, strict=True)])
+        return np.asarray(np.matmul(self.inverse, b[..., None])[..., 0], dtype=np.float64)
 
     def renew(self, matrices: Array, key: tuple[float, float], which: NDArray[np.bool_]
               ) -> None:
@@ -273,6 +270,7 @@ class FrozenLU:
         A singular matrix leaves factors with a zero pivot: GMRES then does not converge
         and the monitor stops that vesicle.
         """
+        self.inverse = None
         for i, matrix in zip(np.flatnonzero(which), matrices, strict=True):
             lu, self.pivots[i], _ = lapack.dgetrf(matrix)
             self.lu_t[i] = lu.T

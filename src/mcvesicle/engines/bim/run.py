@@ -30,7 +30,7 @@ from threadpoolctl import threadpool_limits
 from ...config import Config
 from ...driver import Failure, Frames, check, drive, from_arrays, to_arrays
 from ...errors import ConfigError
-from ...geometry import Curve, gaps, upsample_periodic
+from ...geometry import Curve, crossed, gaps, upsample_periodic
 from ...initial import initial_points
 from ...io import CheckpointError, membrane_trajectory
 from ...membrane import MaterialFields, elastic_force
@@ -644,10 +644,11 @@ class _Stepper:
         external, push = (self._external(state, coef, sources) if sources is not None
                           else (None, None))
         slide = None if sliding is None else state.slide
-        # the multiplier extrapolated linearly to t^(n+1): in a suspension its error sets
-        # how many iterations the coupling takes
+        # GMRES starts from the last multiplier; coupled, from its linear extrapolation to
+        # t^(n+1), whose error sets how many iterations the coupling takes (13 -> 9 at K 64;
+        # one vesicle's solve from its frozen factors takes a few either way, 6.6 -> 6.4)
         guess = state.multiplier[0] if state.multiplier else np.zeros((self.k, self.n))
-        if len(state.multiplier) == 2:
+        if self.interacting and len(state.multiplier) == 2:
             guess = guess + (h / state.h_prev) * (guess - state.multiplier[1])
         if sources is not None and self.interacting:
             result = coupled_step(coef, state.history, self.physics, h, self.solver,
@@ -775,7 +776,7 @@ class _Stepper:
         x = state.history[0]
         area_err = np.abs(area / self.area0 - 1.0)
         length_err = np.abs(length / self.length0 - 1.0)
-        crossed = gaps(x) < 0.0 if self.interacting else np.zeros(self.k, dtype=bool)
+        crossing = crossed(x) if self.interacting else np.zeros(self.k, dtype=bool)
         outside = (self.walls.clearance(x) < 0.0 if self.walls is not None
                    else np.zeros(self.k, dtype=bool))
         for i in range(self.k):
@@ -783,7 +784,7 @@ class _Stepper:
                 continue
             if not state.solved[i]:
                 failure: Failure | None = Failure("unsolved", t, detail=_UNSOLVED)
-            elif crossed[i]:
+            elif crossing[i]:
                 failure = Failure("contact", t, detail="its membrane crossed another vesicle's")
             elif outside[i]:
                 failure = Failure("contact", t, detail="its membrane crossed a wall")
