@@ -17,7 +17,7 @@ from mcvesicle.engines.bim.interactions import (
 )
 from mcvesicle.engines.bim.rheology import stress_series
 from mcvesicle.errors import ConfigError
-from mcvesicle.geometry import Curve, gaps, nearest_points, upsample_periodic
+from mcvesicle.geometry import Curve, crossed, gaps, nearest_points, upsample_periodic
 from mcvesicle.rheology import force_moment, shear_rheology
 from mcvesicle.stokes import (
     evaluate_double_layer_off,
@@ -69,9 +69,14 @@ def test_induced_velocity_at_any_gap(gap):
 def test_gaps_measure_distance_and_detect_crossing():
     apart = np.stack([_ellipse((0.0, 0.0)), _ellipse((3.0, 0.0))])
     assert np.allclose(gaps(apart), 3.0 - 2.6)
-    crossed = np.stack([_ellipse((0.0, 0.0)), _ellipse((2.0, 0.0))])
-    assert np.all(gaps(crossed) == -1.0)
+    crossing = np.stack([_ellipse((0.0, 0.0)), _ellipse((2.0, 0.0))])
+    assert np.all(gaps(crossing) == -1.0)
     assert gaps(apart[:1])[0] == np.inf
+    # a membrane wholly inside another is a crossing too, however far from its wall
+    inside = np.stack([_ellipse((0.0, 0.0), 3.0, 2.0), _ellipse((0.0, 0.0), 0.5, 0.3),
+                       _ellipse((9.0, 0.0))])
+    assert list(crossed(inside)) == [True, True, False]
+    assert list(gaps(inside)[:2]) == [-1.0, -1.0] and gaps(inside)[2] > 4.0
 
 
 @pytest.mark.parametrize("gap", [1e-3, 1e-2, 0.1, 0.3, 1.0, 3.0])
