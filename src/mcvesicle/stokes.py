@@ -75,6 +75,7 @@ __all__ = [
     "kress_weights",
     "log_split",
     "off_curve_matrices",
+    "off_curve_rows",
     "single_layer_kernel",
     "single_layer_matrix",
     "split_components",
@@ -268,27 +269,36 @@ def _off_pairs(curve: Curve, targets: ArrayLike) -> tuple[Array, Array, Array]:
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def _off_curve_kernel(tx: Array, ty: Array, x: Array, y: Array, dx: Array, dy: Array,
-                      speed: Array, single: Array, double: Array) -> None:
-    """The trapezoidal S and D from the nodes (x, y) (N,) to the targets (tx, ty) (M,), as
-    (2M, 2N) matrices on the stacked layout (``evaluate_*_off``'s sums)."""
-    m, n = tx.shape[0], x.shape[0]
+def off_curve_rows(tx: Array, ty: Array, source: NDArray[np.intp], x: Array, y: Array,
+                   dx: Array, dy: Array, speed: Array, with_double: bool, single: Array,
+                   double: Array, least: Array) -> None:
+    """For each target p (tx, ty) (P,) the trapezoidal S and (if ``with_double``) D rows
+    (P, 2, 2n) from the nodes of its own curve ``source[p]`` of the batch (x, y, ...)
+    (K, n), on the stacked density layout (``evaluate_*_off``'s sums: row 0 the x
+    component, row 1 the y), and in least (P,) its least squared distance to those nodes."""
+    n = x.shape[1]
     w_s = 1.0 / (2.0 * n)  # (2 pi / N) / (4 pi)
     w_d = 2.0 / n  # (2 pi / N) / pi
-    for i in range(m):
-        for j in range(n):
-            rx, ry = tx[i] - x[j], ty[i] - y[j]
+    for p in range(tx.shape[0]):
+        j = source[p]
+        best = np.inf
+        for b in range(n):
+            rx, ry = tx[p] - x[j, b], ty[p] - y[j, b]
             r2 = rx * rx + ry * ry
-            a = w_s * speed[j]
+            best = min(best, r2)
+            a = w_s * speed[j, b]
             log_r = -0.5 * np.log(r2)
             xx, xy, yy = rx * rx / r2, rx * ry / r2, ry * ry / r2
-            single[i, j] = a * (log_r + xx)
-            single[i, n + j] = single[m + i, j] = a * xy
-            single[m + i, n + j] = a * (log_r + yy)
-            c = w_d * (rx * dy[j] - ry * dx[j]) / r2
-            double[i, j] = c * xx
-            double[i, n + j] = double[m + i, j] = c * xy
-            double[m + i, n + j] = c * yy
+            single[p, 0, b] = a * (log_r + xx)
+            single[p, 0, n + b] = single[p, 1, b] = a * xy
+            single[p, 1, n + b] = a * (log_r + yy)
+            if not with_double:
+                continue
+            c = w_d * (rx * dy[j, b] - ry * dx[j, b]) / r2
+            double[p, 0, b] = c * xx
+            double[p, 0, n + b] = double[p, 1, b] = c * xy
+            double[p, 1, n + b] = c * yy
+        least[p] = best
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
@@ -340,10 +350,12 @@ def off_curve_matrices(curve: Curve, targets: ArrayLike) -> tuple[Array, Array]:
     :func:`evaluate_double_layer_off` from one curve's densities to targets (M, 2)."""
     t = np.asarray(targets, dtype=float).reshape(-1, 2)
     m, n = t.shape[0], curve.n_points
-    single, double = np.empty((2 * m, 2 * n)), np.empty((2 * m, 2 * n))
-    _off_curve_kernel(np.ascontiguousarray(t[:, 0]), np.ascontiguousarray(t[:, 1]),
-                      curve.x, curve.y, curve.dx, curve.dy, curve.speed, single, double)
-    return single, double
+    single, double = np.empty((m, 2, 2 * n)), np.empty((m, 2, 2 * n))
+    off_curve_rows(np.ascontiguousarray(t[:, 0]), np.ascontiguousarray(t[:, 1]),
+                   np.zeros(m, dtype=np.intp), curve.x[None], curve.y[None], curve.dx[None],
+                   curve.dy[None], curve.speed[None], True, single, double, np.empty(m))
+    return (single.transpose(1, 0, 2).reshape(2 * m, 2 * n),
+            double.transpose(1, 0, 2).reshape(2 * m, 2 * n))
 
 
 def evaluate_single_layer_off(curve: Curve, f: ArrayLike, targets: ArrayLike) -> Array:

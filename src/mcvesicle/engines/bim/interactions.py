@@ -27,7 +27,7 @@ from scipy.linalg import blas
 
 from ...close_evaluation import FAR, FINE, CloseEvaluator
 from ...geometry import FASTMATH, Curve, nearest_points, resample_fft, resampling_matrix
-from ...stokes import off_curve_sums
+from ...stokes import off_curve_rows, off_curve_sums
 
 Array = NDArray[np.float64]
 
@@ -91,39 +91,6 @@ def _pair_matrices(x: Array, y: Array, dx: Array, dy: Array, with_double: NDArra
                     for a in range(n):
                         c = w_d * (ry[a, b] * dx[i, a] - rx[a, b] * dy[i, a]) * inv[a, b]
                         _store(double, cj, ri, n, b, a, c, xx[a, b], xy[a, b], yy[a, b])
-
-
-@numba.njit(cache=True, fastmath=FASTMATH)
-def _near_rows(tx: Array, ty: Array, source: NDArray[np.intp], x: Array, y: Array, dx: Array,
-               dy: Array, speed: Array, with_double: bool, single: Array, double: Array,
-               least: Array) -> None:
-    """For each target p (tx, ty) (P,) the trapezoidal S and (if ``with_double``) D rows
-    (P, 2, 2n) from the nodes of its source curve ``source[p]`` of the batch (x, y, ...)
-    (K, n), on the stacked layout (``stokes.off_curve_matrices``'s rows of that target),
-    and in least (P,) its least squared distance to them."""
-    n = x.shape[1]
-    w_s = 1.0 / (2.0 * n)  # (2 pi / N) / (4 pi)
-    w_d = 2.0 / n  # (2 pi / N) / pi
-    for p in range(tx.shape[0]):
-        j = source[p]
-        best = np.inf
-        for b in range(n):
-            rx, ry = tx[p] - x[j, b], ty[p] - y[j, b]
-            r2 = rx * rx + ry * ry
-            best = min(best, r2)
-            a = w_s * speed[j, b]
-            log_r = -0.5 * np.log(r2)
-            xx, xy, yy = rx * rx / r2, rx * ry / r2, ry * ry / r2
-            single[p, 0, b] = a * (log_r + xx)
-            single[p, 0, n + b] = single[p, 1, b] = a * xy
-            single[p, 1, n + b] = a * (log_r + yy)
-            if not with_double:
-                continue
-            c = w_d * (rx * dy[j, b] - ry * dx[j, b]) / r2
-            double[p, 0, b] = c * xx
-            double[p, 0, n + b] = double[p, 1, b] = c * xy
-            double[p, 1, n + b] = c * yy
-        least[p] = best
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
@@ -222,10 +189,14 @@ class PairFlow:
         node, source = np.nonzero(nearest < src.thresh[None, :] ** 2)
         i, a = np.divmod(node, n)
         tx, ty, p = c.x[i, a], c.y[i, a], node.size
-        single, double, least = np.empty((p, 2, 2 * n)), np.empty((p, 2, 2 * n)), np.empty(p)
-        contrast = bool((src.contrast != 0.0).any())
-        _near_rows(tx, ty, source, c.x, c.y, c.dx, c.dy, c.speed, contrast, single, double,
-                   least)
+        contrast = bool((src.contrast != 0.0).any())  # D's rows only then
+
+        def rows(q: int, m: int) -> tuple[Array, Array]:
+            return np.empty((q, 2, 2 * m)), np.empty((q, 2, 2 * m) if contrast else (1, 1, 1))
+
+        (single, double), least = rows(p, n), np.empty(p)
+        off_curve_rows(tx, ty, source, c.x, c.y, c.dx, c.dy, c.speed, contrast, single, double,
+                       least)
         single, double = -single, -double  # the trapezoidal sums removed
         fine = src.resampled(FINE)
         _least_distance(tx, ty, source, fine.x, fine.y, least)
@@ -238,9 +209,9 @@ class PairFlow:
         for f in map(int, np.unique(factor[factor > 0])):
             at = factor == f
             curve, m, q = src.resampled(f), f * n, int(at.sum())
-            part_s, part_d = np.empty((q, 2, 2 * m)), np.empty((q, 2, 2 * m))
-            _near_rows(tx[at], ty[at], source[at], curve.x, curve.y, curve.dx, curve.dy,
-                       curve.speed, contrast, part_s, part_d, np.empty(q))
+            part_s, part_d = rows(q, m)
+            off_curve_rows(tx[at], ty[at], source[at], curve.x, curve.y, curve.dx, curve.dy,
+                           curve.speed, contrast, part_s, part_d, np.empty(q))
             resample_t = resampling_matrix(n, m).T  # part (2, 2m) as [part_x R^T, part_y R^T]
             single[at] += (part_s.reshape(-1, m) @ resample_t).reshape(-1, 2, 2 * n)
             if contrast:
