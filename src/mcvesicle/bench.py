@@ -136,7 +136,7 @@ def bim_rows() -> list[Row]:
     return rows
 
 
-def _lattice_suspension(k: int, t_end: float):
+def lattice_suspension(k: int, t_end: float):
     """K vesicles (R_A 0.9, Ca 10, N 32) on a square lattice of pitch 3 in shear."""
     from .config import parse_config
 
@@ -150,7 +150,7 @@ def _lattice_suspension(k: int, t_end: float):
         "vesicles": [{"initial": {"center": [x, y]}} for x, y in grid]})
 
 
-def _couette_suspension(t_end: float):
+def couette_suspension(t_end: float):
     """The 30 % Couette cell of docs/suspensions.md (R1 3, R2 10, 30 vesicles, N 32)."""
     from .config import parse_config
 
@@ -174,11 +174,11 @@ def suspension_rows() -> list[Row]:
     rows = []
     cases: list[tuple[str, Callable[[float], Any]]] = [
         (f"bim suspension, {k} vesicles, lattice of pitch 3 in shear, N 32",
-         partial(_lattice_suspension, k)) for k in (8, 32, 64)]
+         partial(lattice_suspension, k)) for k in (8, 32, 64)]
     cases.append(("bim suspension, Couette cell at 30 %, 30 vesicles, N 32",
-                  _couette_suspension))
+                  couette_suspension))
     start, end = 0.5, 1.0
-    run(_lattice_suspension(2, 0.01))  # compile
+    run(lattice_suspension(2, 0.01))  # compile
     for label, build in cases:
         reports: list[tuple[float, float]] = []
         run(build(end), progress=partial(_report, reports, end))
