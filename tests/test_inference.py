@@ -14,7 +14,7 @@ from mcvesicle.engines.bim.run import run_bim
 from mcvesicle.engines.theory import AngleEquation
 from mcvesicle.geometry import Curve, shape_with_reduced_area
 from mcvesicle.inference.data import DataError, observation
-from mcvesicle.inference.fit import K_BOLTZMANN, Options, infer, noise_level
+from mcvesicle.inference.fit import K_BOLTZMANN, Options, fit_theory, infer, noise_level
 from mcvesicle.inference.models import (
     BimResolution,
     PaperParameters,
@@ -54,6 +54,13 @@ def test_reduced_area_from_deformation_inverts_the_shape_family(deformation):
     assert abs(float(Curve.from_points(x, y).deformation()) - deformation) < 1e-10
     delta = np.sqrt(2 * (1 - ra) / 3)
     assert abs(delta - deformation) < 2 * deformation**2  # D = delta + O(delta^2)
+
+
+@pytest.mark.parametrize("deformation", [0.0, 0.5, 0.59])
+def test_a_deformation_beyond_the_shape_family_is_refused(deformation):
+    """The family ends at R_A 0.52, D 0.489: beyond, no shape of the fit has that D."""
+    with pytest.raises(DataError, match=r"deformation: the mean .* \(0, 0\.489\)"):
+        reduced_area_from_deformation(deformation)
 
 
 def _series(n=400):
@@ -118,6 +125,41 @@ def test_mode_4_is_found_by_simulation():
     assert abs(fit.kappa_bar_over_c.value / 3.0 - 1) < 0.1
     assert fit.candidates[2] > 2 * fit.candidates[4]  # M = 2 explains the data far worse
     assert fit.regime == "swinging"
+
+
+def test_a_theory_that_leaves_its_bounds_hands_over_and_is_not_an_error(tmp_path: Path):
+    """A mode-4 angle series without D: the M = 2 theory runs mu to the end of its range,
+    where no reduced area exists. Alone it reports what it fitted, the reduced area as
+    undetermined (null) and why; in ``auto`` it does not stop the fit (next test)."""
+    _, tau, angle, _ = synthetic_bim(0.01, 4, 2.5, seed=7)
+    obs = observation(tau, angle)
+    theory = fit_theory(obs, None)
+    assert theory.failure is not None and "mu" in theory.failure
+    assert np.isnan(theory.reduced_area.value)
+    csv = tmp_path / "m4.csv"
+    csv.write_text("time,inclination_angle\n" + "\n".join(
+        f"{t:.6f},{a:.6f}" for t, a in zip(tau, angle, strict=True)) + "\n")
+    out = tmp_path / "FIT.json"
+    result = CliRunner().invoke(app, ["infer", str(csv), "--out", str(out), "--model",
+                                      "theory", "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    fit = json.loads(out.read_text())
+    assert fit["reduced_area"] == {"value": None, "stderr": None} == fit["eps"]
+    assert any("does not fit these data" in note for note in fit["notes"])
+
+
+def test_the_simulations_take_over_from_a_theory_that_left_its_bounds():
+    """The issue's case (mode 4, eps 0.01, kappa_bar/C 2.5, phase 0, N 48, dt 0.005, no D):
+    the full simulations fit the reduced area with lambda assumed 1 and find M = 4."""
+    truth = PaperParameters(2.5, reduced_area_from_eps(0.01), 1.0, 0.0, np.pi / 4, 4)
+    ds = run_bim(truth.config(4 * np.pi, BimResolution(48, 0.005), 10))
+    rng = np.random.default_rng(8)
+    angle = ds["inclination_angle"].values + rng.normal(0.0, NOISE, ds.sizes["time"])
+    fit = infer(observation(ds["time"].values, angle))
+    assert fit.model == "bim" and fit.mode.value == 4
+    assert abs(fit.kappa_bar_over_c.value / 2.5 - 1) < 0.1
+    assert fit.viscosity_ratio.stderr is None  # assumed, and said
+    assert any("lambda assumed to be 1" in note for note in fit.notes)
 
 
 def test_cli_infers_from_a_csv_in_physical_units(tmp_path: Path):

@@ -13,16 +13,19 @@ Stages (``model = "auto"``):
    depends on mu = 2 (1 + lambda) delta and k only: from the angle alone, lambda and
    delta cannot be told apart. A measured deformation fixes delta (and so the reduced area);
    a given lambda fixes the other. A grid of starts, then Levenberg-Marquardt-type least
-   squares (scipy, trust region) from the best few.
-2. **Full simulations** where the theory cannot explain the data: if its residual exceeds
-   the noise of the data (estimated from second differences) by more than 10 %, candidate
-   modes are fitted with the boundary-integral engine (:func:`.models.bim_series`): M = 2
-   from the theory's solution, then the modes whose passage frequency M/(4 pi) carries the
-   most power in the series, from a grid of starts, until one explains the data to within
-   1.5 times the noise. The finite-difference Jacobian is one batched ensemble run. The M
-   with the smallest residual is reported, with the residuals of those tried. If even that
-   one misses the data, it is fitted once more with finer simulations (half the step, 1.5
-   times the points), from its coarse solution.
+   squares (scipy, trust region) from the best few. A solution at the end of a range, or
+   whose mu gives no reduced area, is no solution: stage 2 starts without it.
+2. **Full simulations** where the theory cannot explain the data: if it has no solution or
+   its residual exceeds the noise of the data (estimated from second differences) by more
+   than 10 %, candidate modes are fitted with the boundary-integral engine
+   (:func:`.models.bim_series`): M = 2 from the theory's solution, then the modes whose
+   passage frequency M/(4 pi) carries the most power in the series, from a grid of
+   starts, until one explains the data to within 1.5 times the noise (without D or a
+   theory solution, with the reduced area fitted and lambda assumed to be 1 unless given).
+   The finite-difference Jacobian is one batched ensemble run. The M with the smallest
+   residual is reported, with the residuals of those tried. If even that one misses the
+   data, it is fitted once more with finer simulations (half the step, 1.5 times the
+   points), from its coarse solution.
 
 Standard errors come from the local curvature of the misfit, cov = s^2 (J^T J)^-1 with
 s^2 the residual variance; derived quantities by linear propagation. They describe the
@@ -58,6 +61,9 @@ BatchModel = Callable[[Array], Array]  # (B, p) parameter sets -> (B, n) angles
 
 #: Boltzmann's constant (J/K).
 K_BOLTZMANN = 1.380649e-23
+#: Where the full simulations start the reduced area when neither a deformation series nor
+#: the theory gives one (eps 0.027).
+NOMINAL_REDUCED_AREA = 0.99
 
 
 @dataclass(frozen=True)
@@ -95,7 +101,9 @@ class Estimate:
     stderr: float | None  # None: not determined by these data (assumed or fixed)
 
     def as_dict(self) -> dict[str, float | None]:
-        return {"value": self.value, "stderr": self.stderr}
+        """{"value", "stderr"}; a value that could not be determined (NaN) is null."""
+        return {"value": self.value if math.isfinite(self.value) else None,
+                "stderr": self.stderr}
 
 
 @dataclass
@@ -122,6 +130,8 @@ class Fit:
     @property
     def eps(self) -> Estimate:
         ra = self.reduced_area
+        if not math.isfinite(ra.value):
+            return Estimate(math.nan, None)
         eps = eps_from_reduced_area(ra.value)
         # d eps / d R_A = -eps / (2 (1 - R_A))
         err = None if ra.stderr is None else eps * ra.stderr / (2 * (1 - ra.value))
@@ -256,11 +266,12 @@ class _Theory:
     k: Estimate
     psi: Estimate
     phi0: Estimate
-    reduced_area: Estimate
+    reduced_area: Estimate  # NaN where the fitted mu gives none
     viscosity_ratio: Estimate
     rms: float
     fitted: Array
     notes: tuple[str, ...]
+    failure: str | None = None  # why the solution cannot start the next stage, if it cannot
 
 
 def fit_theory(obs: Observation, viscosity_ratio: float | None) -> _Theory:
@@ -302,6 +313,12 @@ def fit_theory(obs: Observation, viscosity_ratio: float | None) -> _Theory:
             best = sol
     assert best is not None
     x, cov = best.x, best.cov
+    # a solution at the end of a range (k at its largest, mu at either end; k = 0 is a
+    # homogeneous membrane) is not the theory's answer but where its search stopped
+    at_bound = [name for name, value, limit in (("kappa_bar/C", x[0], upper[0]),
+                                                *([("mu", x[3], lower[3]), ("mu", x[3], upper[3])]
+                                                  if p == 4 else []))
+                if abs(value - limit) <= 1e-6 * abs(limit)]
     k = Estimate(float(x[0]), _stderr(cov, 0))
     psi = Estimate(float(x[1] % (2 * np.pi)), _stderr(cov, 1))
     phi0 = Estimate(float(x[2]), _stderr(cov, 2))
@@ -330,15 +347,21 @@ def fit_theory(obs: Observation, viscosity_ratio: float | None) -> _Theory:
             delta = mu / (2 * (1 + viscosity_ratio))
             err = None if mu_err is None else mu_err / (2 * (1 + viscosity_ratio))
             ra = _reduced_area_of_delta(delta, err)
-    return _Theory(k, psi, phi0, ra, lam, best.rms, data + best.residual, tuple(notes))
+    failure = None
+    if at_bound:
+        failure = f"{at_bound[0]} at the end of its range"
+    elif not np.isfinite(ra.value):
+        failure = "its mu gives a deformation amplitude for which no reduced area exists"
+    return _Theory(k, psi, phi0, ra, lam, best.rms, data + best.residual, tuple(notes),
+                   failure)
 
 
 def _reduced_area_of_delta(delta: float, err: float | None) -> Estimate:
-    """R_A = 1 - 3 delta^2 / 2 (eq. (3.25) ``eqn:rstwoeqRA``), dR_A = 3 delta d delta."""
+    """R_A = 1 - 3 delta^2 / 2 (eq. (3.25) ``eqn:rstwoeqRA``), dR_A = 3 delta d delta;
+    NaN where delta gives none (delta^2 >= 2/3)."""
     ra = 1 - 1.5 * delta**2
     if not 0 < ra < 1:
-        raise DataError(f"the fitted deformation amplitude {delta:.3g} gives no valid "
-                        "reduced area")
+        return Estimate(math.nan, None)
     return Estimate(ra, None if err is None else 3 * delta * err)
 
 
@@ -355,17 +378,18 @@ class _Bim:
 
 
 def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: float | None,
-            lam_guess: float, start: tuple[float, float, float] | None, options: Options
-            ) -> _Bim:
+            lam_guess: float, start: tuple[float, float, float] | None, options: Options,
+            fit_area: bool = False) -> _Bim:
     """Stage 2 for one mode: k, phase and the initial angle by simulation, with lambda if
-    unknown and, when D is measured, the reduced area, fitting angle and D together.
+    unknown and the reduced area (from ``reduced_area``) when D is measured or ``fit_area``,
+    fitting angle and D together.
 
     Parameters: x = (k, phase, phi0[, log lambda][, log(1 - R_A)]). Residuals: the angle
     residual over its noise and, with D, (D_model - D) over the noise of D.
     """
     tau, data = obs.tau, obs.angle
     fit_lambda = viscosity_ratio is None
-    fit_area = obs.deformation is not None
+    fit_area = fit_area or obs.deformation is not None
     sigma_angle = max(noise_level(obs), 1e-4)
     # D's weight: its noise, but no finer than 1 % of D (the model's own error; noise-free
     # data would otherwise let D outweigh the angle entirely).
@@ -458,19 +482,31 @@ def infer(obs: Observation, options: Options = Options(),
     say("theory fit (M = 2)")
     theory = fit_theory(obs, options.viscosity_ratio)
     notes = list(theory.notes)
-    explained = theory.rms <= 1.1 * max(noise, 1e-6)
+    usable = theory.failure is None
+    explained = usable and theory.rms <= 1.1 * max(noise, 1e-6)
     fit = Fit(theory.k, Estimate(2, 0.0), theory.reduced_area, theory.viscosity_ratio,
               theory.psi, theory.phi0, "", "theory", theory.rms, noise, obs.tau, obs.angle,
               theory.fitted, {2: theory.rms}, notes)
+    if not usable:
+        notes.append(f"the M = 2 theory does not fit these data ({theory.failure})")
     if options.model == "theory" or (options.model == "auto" and explained):
         if not explained:
             notes.append(f"the theory leaves a residual of {theory.rms:.3g} rad against a noise "
                          f"of {noise:.3g} rad: consider --model bim")
     else:
+        lam_given, fit_area = options.viscosity_ratio, False
         if obs.deformation is not None:
             ra = reduced_area_from_deformation(float(np.mean(obs.deformation)))
-        else:
+        elif usable:
             ra = theory.reduced_area.value
+        else:  # the simulations fit the reduced area, from NOMINAL_REDUCED_AREA, in its stead
+            ra, fit_area = NOMINAL_REDUCED_AREA, True
+            if lam_given is None:  # as the theory assumed, now for the simulations
+                lam_given = 1.0
+                notes = [note for note in notes if note not in theory.notes]
+                notes.append("the angle alone fixes lambda and the reduced area only together: "
+                             "the full simulations fit the reduced area with lambda assumed to "
+                             "be 1; give --viscosity-ratio or a deformation column")
         # Modes in order of plausibility: 2 (from the theory's solution), the dominant
         # passage frequency, then the other candidates; stop once one explains the data
         # to within half as much again as the noise.
@@ -480,9 +516,10 @@ def infer(obs: Observation, options: Options = Options(),
         for m in order:
             say(f"boundary-integral fit, M = {m}")
             # The theory's solution starts M = 2; for other modes it means nothing.
-            start = (theory.k.value, theory.psi.value, theory.phi0.value) if m == 2 else None
-            lam0 = theory.viscosity_ratio.value if m == 2 else 1.0
-            results.append(fit_bim(obs, m, ra, options.viscosity_ratio, lam0, start, options))
+            start = ((theory.k.value, theory.psi.value, theory.phi0.value)
+                     if m == 2 and usable else None)
+            lam0 = theory.viscosity_ratio.value if m == 2 and usable else 1.0
+            results.append(fit_bim(obs, m, ra, lam_given, lam0, start, options, fit_area))
             if min(r.rms for r in results) <= 1.5 * max(noise, 1e-6):
                 break
         best = min(results, key=lambda r: r.rms)
@@ -495,12 +532,12 @@ def infer(obs: Observation, options: Options = Options(),
             say(f"boundary-integral fit, M = {best.mode}, finer: N {fine.resolution.points}, "
                 f"dt {fine.resolution.dt:g}")
             lam0 = best.viscosity_ratio.value
-            refined = fit_bim(obs, best.mode, best.reduced_area.value, options.viscosity_ratio,
-                              lam0, (best.k.value, best.phase.value, best.phi0.value), fine)
+            refined = fit_bim(obs, best.mode, best.reduced_area.value, lam_given, lam0,
+                              (best.k.value, best.phase.value, best.phi0.value), fine, fit_area)
             if refined.rms < best.rms:
                 results = [r for r in results if r.mode != best.mode] + [refined]
                 best = refined
-        ra_est = (best.reduced_area if obs.deformation is not None
+        ra_est = (best.reduced_area if obs.deformation is not None or fit_area
                   else Estimate(ra, theory.reduced_area.stderr))
         fit = Fit(best.k, Estimate(best.mode, 0.0), ra_est, best.viscosity_ratio, best.phase,
                   best.phi0, "", "bim", best.rms, noise, obs.tau, obs.angle, best.fitted,

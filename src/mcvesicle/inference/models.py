@@ -31,6 +31,7 @@ from scipy.optimize import brentq
 from ..config import Config, parse_config
 from ..geometry import Curve, shape_with_reduced_area
 from ..parameters import eps_from_reduced_area
+from .data import DataError
 
 Array = NDArray[np.float64]
 
@@ -138,17 +139,28 @@ def bim_series(tau: Array, vesicles: Sequence[PaperParameters],
     return phi, deformation
 
 
+#: The least reduced area of the family of shapes :func:`reduced_area_from_deformation`
+#: inverts.
+LEAST_REDUCED_AREA = 0.52
+
+
+def _mode2_deformation(ra: float) -> float:
+    x, y, _ = shape_with_reduced_area(ra, {2: (1.0, 0.0)}, 128)
+    return float(Curve.from_points(x, y).deformation())
+
+
 def reduced_area_from_deformation(deformation: float) -> float:
     """R_A of the mode-2 shape r = 1 + s cos 2 theta whose Taylor deformation is D.
 
     The inverse of ``Curve.deformation`` on the family of initial shapes used by the
-    simulations (``initial.kind = "modes"``); D = delta + O(delta^2) for small D.
+    simulations (``initial.kind = "modes"``) for R_A from LEAST_REDUCED_AREA to 1 (D from
+    0.489 to 0); D = delta + O(delta^2) for small D. A D outside that range is refused
+    (DataError).
     """
-    if not 0.0 < deformation < 0.6:
-        raise ValueError(f"deformation {deformation:.3g} outside the fitted range (0, 0.6)")
-
-    def excess(ra: float) -> float:
-        x, y, _ = shape_with_reduced_area(ra, {2: (1.0, 0.0)}, 128)
-        return float(Curve.from_points(x, y).deformation()) - deformation
-
-    return float(brentq(excess, 0.52, 1.0 - 1e-12, xtol=1e-14))
+    largest = _mode2_deformation(LEAST_REDUCED_AREA)
+    if not 0.0 < deformation < largest:
+        raise DataError(f"deformation: the mean {deformation:.3g} lies outside the shapes the "
+                        f"fit can take, (0, {largest:.3f}) (reduced areas above "
+                        f"{LEAST_REDUCED_AREA})")
+    return float(brentq(lambda ra: _mode2_deformation(ra) - deformation, LEAST_REDUCED_AREA,
+                        1.0 - 1e-12, xtol=1e-14))

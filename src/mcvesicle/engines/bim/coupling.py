@@ -56,22 +56,25 @@ def coupled_step(coef: Coefficients, history: list[Array], physics: Physics, dt:
                  solver: LinearSolver, frozen: FrozenLU, guess_tension: Array,
                  sources: Sources, slide: Array | None = None,
                  external: Array | None = None, push: Array | None = None,
-                 buffers: PairBuffers | None = None) -> StepResult:
+                 buffers: PairBuffers | None = None,
+                 guess_velocity: Array | None = None) -> StepResult:
     """One step of size dt for every vesicle together (module docstring); ``sources`` the
     vesicles on X*; ``external`` (K, 2N) a further velocity at X* (walls, contact), as in
     :func:`.solver.step`; ``push`` (K, 2N) a further force on each membrane, whose flow on
-    the others is added; ``buffers`` the run's memory for the pair matrices."""
+    the others is added; ``buffers`` the run's memory for the pair matrices. GMRES starts
+    from ``guess_tension`` and the positions of the membrane velocity ``guess_velocity``
+    (K, 2N) (those of X* without it)."""
     system = assemble(coef, history, physics, dt, slide, external)
     sol, converged = _solve_coupled(system, PairFlow(sources, buffers), coef, history, dt, solver,
-                                    frozen, guess_tension, slide, push)
+                                    frozen, guess_tension, slide, push, guess_velocity)
     return finish(system, sol, np.full(system.rhs.shape[0], converged), coef.gamma0, dt,
                   physics, slide)
 
 
 def _solve_coupled(system: System, pairs: PairFlow, coef: Coefficients,
                    history: list[Array], dt: float, solver: LinearSolver, frozen: FrozenLU,
-                   guess_tension: Array, slide: Array | None, push: Array | None
-                   ) -> tuple[Array, bool]:
+                   guess_tension: Array, slide: Array | None, push: Array | None,
+                   guess_velocity: Array | None = None) -> tuple[Array, bool]:
     """The solution (K, 3N) of the systems with the flow between the vesicles (``pairs``),
     by GMRES (module docstring); and whether it converged. The frozen factors are renewed
     for the next step after a solve that did not converge or took more than
@@ -111,7 +114,8 @@ def _solve_coupled(system: System, pairs: PairFlow, coef: Coefficients,
         return np.asarray(system.matvec(z) - induced(z, affine=False)).ravel()
 
     guess = np.empty((k, n3))
-    guess[:, :n2] = coef.combine(coef.extrapolation, history)
+    guess[:, :n2] = (coef.combine(coef.extrapolation, history) if guess_velocity is None
+                     else (guess_velocity - drift) * (dt / coef.gamma0))
     guess[:, n2:] = guess_tension
     residual = system.rhs - system.matvec(guess) + induced(guess, affine=True)
     iterations = [0]

@@ -645,15 +645,19 @@ class _Stepper:
                           else (None, None))
         slide = None if sliding is None else state.slide
         # GMRES starts from the last multiplier; coupled, from its linear extrapolation to
-        # t^(n+1), whose error sets how many iterations the coupling takes (13 -> 9 at K 64;
-        # one vesicle's solve from its frozen factors takes a few either way, 6.6 -> 6.4)
+        # t^(n+1), and from the positions the extrapolated velocity gives, O(h^3) off where
+        # X* is O(h^2): the coupling's iterations fall 13 -> 9 by the first at K 64, a
+        # further 6 % by the second; one vesicle's solve from its frozen factors takes a few
+        # either way (6.6 -> 6.4 iterations)
         guess = state.multiplier[0] if state.multiplier else np.zeros((self.k, self.n))
         if self.interacting and len(state.multiplier) == 2:
             guess = guess + (h / state.h_prev) * (guess - state.multiplier[1])
         if sources is not None and self.interacting:
+            velocity = (coef.combine(coef.extrapolation, state.velocity)
+                        if len(state.velocity) == 2 else None)
             result = coupled_step(coef, state.history, self.physics, h, self.solver,
                                   state.frozen, guess, sources, slide, external,
-                                  push, self.pair_buffers)
+                                  push, self.pair_buffers, velocity)
         else:
             result = step(coef, state.history, self.physics, h, self.solver, state.frozen,
                           guess, active, slide, external)
