@@ -8,14 +8,18 @@ Gaussian angle noise; lambda = 1, C = 1, initial inclination pi/4, modes 2 to 6,
 amplitudes each at eps 0.01 and 0.05 (both regimes where the mode has them), and the
 phase drawn at random. As a new user would, only the angle series is given to the fit
 (with ``--deformation`` also its Taylor deformation). A case is recovered when the fitted
-M is the true one and kappa_bar/C lies within 10 % of the true value. Prints one row a
-case and the recovery rate.
+M is the true one and kappa_bar/C lies within 10 % of the true value. The signal is the
+rms difference between the case's angle series and that of the same vesicle with a uniform
+membrane: below the noise, no fit can tell the variation from none. The amplitude of the
+stiffness variation, eps kappa_bar (B/<B> = 1 + eps kappa_bar cos(M theta0 + phase)), is
+printed beside kappa_bar/C. Prints one row a case and the recovery rate.
 """
 
 from __future__ import annotations
 
 import argparse
 import time
+from dataclasses import replace
 
 import numpy as np
 
@@ -42,9 +46,10 @@ def main() -> None:
                         help="give the fit the Taylor deformation series too")
     args = parser.parse_args()
     rng = np.random.default_rng(2027)
-    print("| eps | M | kappa_bar/C | phase | regime | fitted M | fitted kappa_bar/C | error | "
-          "R_A (true) | rms / noise (deg) | time | recovered |")
-    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
+    print("| eps | M | kappa_bar/C | phase | regime | signal (deg) | fitted M | "
+          "fitted kappa_bar/C | error | R_A (true) | eps kappa_bar (true) | rms / noise (deg) | "
+          "time | recovered |")
+    print("| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |")
     recovered = tried = 0
     for i, (eps, mode, k) in enumerate(CASES):
         phase = float(rng.uniform(0.0, 2.0 * np.pi))  # one draw per case, whatever is run
@@ -55,14 +60,17 @@ def main() -> None:
         ds = run_bim(truth.config(4 * np.pi, BimResolution(48, 0.005), 10))
         tau, clean = ds["time"].values, ds["inclination_angle"].values
         regime = classify(tau, clean).regime
+        uniform = run_bim(replace(truth, kappa_bar_over_c=0.0).config(
+            4 * np.pi, BimResolution(48, 0.005), 10))["inclination_angle"].values
+        signal = float(np.degrees(np.sqrt(np.mean((clean - uniform) ** 2))))
         obs = observation(tau, clean + noise[: tau.size],
                           ds["deformation"].values if args.deformation else None)
         start = time.perf_counter()
         try:
             fit = infer(obs)
         except Exception as err:  # a case that fails counts as not recovered, and says why
-            print(f"| {eps} | {mode} | {k} | {phase:.2f} | {regime} | failed: {err} |"
-                  " | | | | | no |", flush=True)
+            print(f"| {eps} | {mode} | {k} | {phase:.2f} | {regime} | {signal:.2f} | "
+                  f"failed: {err} | | | | | | | no |", flush=True)
             tried += 1
             continue
         elapsed = time.perf_counter() - start
@@ -70,9 +78,11 @@ def main() -> None:
         ok = int(fit.mode.value) == mode and abs(kf.value / k - 1) <= 0.1
         recovered += ok
         tried += 1
-        print(f"| {eps} | {mode} | {k} | {phase:.2f} | {regime} | {int(fit.mode.value)} | "
+        print(f"| {eps} | {mode} | {k} | {phase:.2f} | {regime} | {signal:.2f} | "
+              f"{int(fit.mode.value)} | "
               f"{kf.value:.4g} | {100 * (kf.value / k - 1):+.1f} % | "
               f"{fit.reduced_area.value:.5f} ({truth.reduced_area:.5f}) | "
+              f"{fit.eps.value * kf.value:.3f} ({eps * k:.3f}) | "
               f"{np.degrees(fit.rms):.2f} / {np.degrees(fit.noise):.2f} | {elapsed:.0f} s | "
               f"{'yes' if ok else 'no'} |", flush=True)
     print(f"\nrecovered {recovered} of {tried}")

@@ -18,7 +18,7 @@ LAYERS = (
     ("config",),
     ("initial", "membrane", "stokes", "close_evaluation", "rheology", "schemes",
      "regimes"),
-    ("walls",),
+    ("walls", "probes"),
     ("suspension",),
     ("io",),
     ("driver",),

@@ -289,6 +289,16 @@ class Contact(BaseModel):
     strength: Float = Field(default=10.0, ge=0.0)  # in units of mu shear_rate a
 
 
+class Probes(BaseModel):
+    """Fixed points where the flow is recorded at every saved frame (``[probes]``,
+    boundary-integral engine): the fluid's velocity and pressure there
+    (:mod:`mcvesicle.probes`), in ``probe_velocity_x``, ``probe_velocity_y`` and
+    ``probe_pressure`` (time, probe); NaN while a membrane covers a point, and at t = 0."""
+
+    model_config = _STRICT
+    points: tuple[tuple[Float, Float], ...] = Field(min_length=1)  # [x, y] in units of a
+
+
 class WallGeometry(BaseModel):
     """Rigid walls that confine a suspension (``[walls]``); they drive the flow, so
     ``physics.flow`` is "none". Each geometry takes its own keys
@@ -492,6 +502,7 @@ class Config(BaseModel):
     walls: WallGeometry | None = None
     fill: Fill | None = None
     contact: Contact = Contact()
+    probes: Probes | None = None
     # the [paper] table this configuration was expanded from, if any (for replace())
     _paper: dict[str, Any] | None = PrivateAttr(default=None)
 
@@ -597,6 +608,12 @@ class Config(BaseModel):
 
     @model_validator(mode="after")
     def _engine_specific(self) -> Config:
+        if self.probes is not None and self.engine != "bim":
+            raise ValueError("probes: the boundary-integral engine records the flow at probes; "
+                             "set engine = 'bim'")
+        if self.probes is not None and self.walls is not None:
+            raise ValueError("probes: not with [walls] (the walls' flow at the probes is not "
+                             "evaluated)")
         if self.initial.size != 1.0 and self.engine != "bim":
             raise ValueError("initial.size: only the boundary-integral engine takes a size; "
                              "a vesicle's own a is the unit")

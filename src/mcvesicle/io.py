@@ -322,7 +322,9 @@ def membrane_trajectory(config: Config, time: Sequence[float], positions: Sequen
 SHARED_VARIABLES: tuple[str, ...] = ("time_step", "steps", "rejected_steps", "points",
                                      "wall_torque", "relative_viscosity",
                                      "total_intrinsic_viscosity",
-                                     "total_normal_stress_difference")
+                                     "total_normal_stress_difference", "probe_x",
+                                     "probe_y", "probe_velocity_x", "probe_velocity_y",
+                                     "probe_pressure")
 
 
 def suspension_trajectory(members: Sequence[xr.Dataset], config_toml: str,

@@ -64,6 +64,8 @@ K_BOLTZMANN = 1.380649e-23
 #: Where the full simulations start the reduced area when neither a deformation series nor
 #: the theory gives one (eps 0.027).
 NOMINAL_REDUCED_AREA = 0.99
+#: The largest kappa_bar/C the full simulations try.
+K_LARGEST = 60.0
 
 
 @dataclass(frozen=True)
@@ -378,18 +380,17 @@ class _Bim:
 
 
 def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: float | None,
-            lam_guess: float, start: tuple[float, float, float] | None, options: Options,
-            fit_area: bool = False) -> _Bim:
-    """Stage 2 for one mode: k, phase and the initial angle by simulation, with lambda if
-    unknown and the reduced area (from ``reduced_area``) when D is measured or ``fit_area``,
-    fitting angle and D together.
+            lam_guess: float, start: tuple[float, float, float] | None, options: Options
+            ) -> _Bim:
+    """Stage 2 for one mode: k, phase, the initial angle and the reduced area (from
+    ``reduced_area``) by simulation, with lambda if unknown, fitting angle and D together
+    when D is measured.
 
-    Parameters: x = (k, phase, phi0[, log lambda][, log(1 - R_A)]). Residuals: the angle
+    Parameters: x = (k, phase, phi0[, log lambda], log(1 - R_A)). Residuals: the angle
     residual over its noise and, with D, (D_model - D) over the noise of D.
     """
     tau, data = obs.tau, obs.angle
     fit_lambda = viscosity_ratio is None
-    fit_area = fit_area or obs.deformation is not None
     sigma_angle = max(noise_level(obs), 1e-4)
     # D's weight: its noise, but no finer than 1 % of D (the model's own error; noise-free
     # data would otherwise let D outweigh the angle entirely).
@@ -399,8 +400,7 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
     def unpack(row: Array) -> PaperParameters:
         i = 3
         lam = float(np.exp(row[i])) if viscosity_ratio is None else viscosity_ratio
-        i += fit_lambda
-        ra = 1.0 - float(np.exp(row[i])) if fit_area else reduced_area
+        ra = 1.0 - float(np.exp(row[i + fit_lambda]))
         return PaperParameters(kappa_bar_over_c=float(row[0]), reduced_area=ra,
                                viscosity_ratio=lam, phase=float(row[1]),
                                inclination=float(row[2]), mode=mode, c=options.c)
@@ -432,8 +432,7 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
         return res
 
     lam0 = float(np.clip(lam_guess, 0.05, 20.0))
-    extra = ([math.log(lam0)] if fit_lambda else []) + (
-        [math.log(1.0 - reduced_area)] if fit_area else [])
+    extra = ([math.log(lam0)] if fit_lambda else []) + [math.log(1.0 - reduced_area)]
     k_top = 0.9 / (eps_from_reduced_area(reduced_area) * options.c)
     if start is not None:
         starts = np.array([[min(start[0], k_top), start[1], start[2], *extra]])
@@ -447,12 +446,12 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
                                               axis=1)), np.inf)
         starts = starts[np.argsort(misfit)[:1]]
     p = starts.shape[1]
-    # B/<B> = 1 + eps kappa_bar cos(...) must stay positive: k < 1/(eps C).
-    k_max = min(60.0, 0.95 / (eps_from_reduced_area(reduced_area) * options.c))
-    lower = [0.0, -np.inf, -np.inf] + ([math.log(0.01)] if fit_lambda else []) + (
-        [math.log(1e-5)] if fit_area else [])
-    upper = [k_max, np.inf, np.inf] + ([math.log(100.0)] if fit_lambda else []) + (
-        [math.log(0.4)] if fit_area else [])
+    # B/<B> = 1 + eps kappa_bar cos(...) must stay positive, k < 1/(eps C): a set beyond
+    # that is refused by its configuration and counts as the worst misfit (simulate)
+    lower = [0.0, -np.inf, -np.inf] + ([math.log(0.01)] if fit_lambda else []) + [
+        math.log(1e-5)]
+    upper = [K_LARGEST, np.inf, np.inf] + ([math.log(100.0)] if fit_lambda else []) + [
+        math.log(0.4)]
     sol = _least_squares(residuals, starts[0], np.array(lower), np.array(upper),
                          np.full(p, 1e-4), 30)
     x, cov = sol.x, sol.cov
@@ -463,10 +462,8 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
         err = _stderr(cov, i)
         lam = Estimate(best.viscosity_ratio, None if err is None else best.viscosity_ratio * err)
         i += 1
-    ra = Estimate(best.reduced_area, None)
-    if fit_area:
-        err = _stderr(cov, i)
-        ra = Estimate(best.reduced_area, None if err is None else (1 - best.reduced_area) * err)
+    err = _stderr(cov, i)
+    ra = Estimate(best.reduced_area, None if err is None else (1 - best.reduced_area) * err)
     angle_res = sol.residual[: tau.size] * sigma_angle
     return _Bim(mode, Estimate(float(x[0]), _stderr(cov, 0)),
                 Estimate(float(x[1] % (2 * np.pi)), _stderr(cov, 1)),
@@ -494,13 +491,11 @@ def infer(obs: Observation, options: Options = Options(),
             notes.append(f"the theory leaves a residual of {theory.rms:.3g} rad against a noise "
                          f"of {noise:.3g} rad: consider --model bim")
     else:
-        lam_given, fit_area = options.viscosity_ratio, False
+        lam_given = options.viscosity_ratio
         if obs.deformation is not None:
             ra = reduced_area_from_deformation(float(np.mean(obs.deformation)))
-        elif usable:
-            ra = theory.reduced_area.value
-        else:  # the simulations fit the reduced area, from NOMINAL_REDUCED_AREA, in its stead
-            ra, fit_area = NOMINAL_REDUCED_AREA, True
+        else:  # the simulations fit the reduced area, from the theory's if it has one
+            ra = theory.reduced_area.value if usable else NOMINAL_REDUCED_AREA
             if lam_given is None:  # as the theory assumed, now for the simulations
                 lam_given = 1.0
                 notes = [note for note in notes if note not in theory.notes]
@@ -519,7 +514,7 @@ def infer(obs: Observation, options: Options = Options(),
             start = ((theory.k.value, theory.psi.value, theory.phi0.value)
                      if m == 2 and usable else None)
             lam0 = theory.viscosity_ratio.value if m == 2 and usable else 1.0
-            results.append(fit_bim(obs, m, ra, lam_given, lam0, start, options, fit_area))
+            results.append(fit_bim(obs, m, ra, lam_given, lam0, start, options))
             if min(r.rms for r in results) <= 1.5 * max(noise, 1e-6):
                 break
         best = min(results, key=lambda r: r.rms)
@@ -533,15 +528,13 @@ def infer(obs: Observation, options: Options = Options(),
                 f"dt {fine.resolution.dt:g}")
             lam0 = best.viscosity_ratio.value
             refined = fit_bim(obs, best.mode, best.reduced_area.value, lam_given, lam0,
-                              (best.k.value, best.phase.value, best.phi0.value), fine, fit_area)
+                              (best.k.value, best.phase.value, best.phi0.value), fine)
             if refined.rms < best.rms:
                 results = [r for r in results if r.mode != best.mode] + [refined]
                 best = refined
-        ra_est = (best.reduced_area if obs.deformation is not None or fit_area
-                  else Estimate(ra, theory.reduced_area.stderr))
-        fit = Fit(best.k, Estimate(best.mode, 0.0), ra_est, best.viscosity_ratio, best.phase,
-                  best.phi0, "", "bim", best.rms, noise, obs.tau, obs.angle, best.fitted,
-                  {r.mode: r.rms for r in results}, notes)
+        fit = Fit(best.k, Estimate(best.mode, 0.0), best.reduced_area, best.viscosity_ratio,
+                  best.phase, best.phi0, "", "bim", best.rms, noise, obs.tau, obs.angle,
+                  best.fitted, {r.mode: r.rms for r in results}, notes)
         if fit.mode.value % 2 == 1:
             notes.append("for odd M the phase is determined modulo pi only")
     fit.h0 = options.h0

@@ -31,3 +31,14 @@ def add_background_velocity(kind: str, x: Array, y: Array, width: float, scale: 
         out[:, :n] += (0.5 * scale * width) * (1.0 - (y / width) ** 2)
     elif kind != "none":
         raise ValueError(f"unknown flow '{kind}' (allowed: {', '.join(FLOWS)})")
+
+
+def background_pressure(kind: str, x: Array, width: float) -> Array:
+    """The undisturbed flow's pressure at points of abscissa x, in units of mu shear_rate,
+    zero at x = 0: grad p = laplacian u, so zero for the linear flows and -x/w for the
+    Poiseuille profile (u_xx + u_yy = -1/w)."""
+    if kind == "poiseuille":
+        return -np.asarray(x, dtype=float) / width
+    if kind not in FLOWS:
+        raise ValueError(f"unknown flow '{kind}' (allowed: {', '.join(FLOWS)})")
+    return np.zeros_like(np.asarray(x, dtype=float))

@@ -34,6 +34,7 @@ from ...geometry import Curve, crossed, gaps, upsample_periodic
 from ...initial import initial_points
 from ...io import CheckpointError, membrane_trajectory
 from ...membrane import MaterialFields, elastic_force
+from ...probes import layer_flow
 from ...rheology import (
     force_moment,
     net_force,
@@ -46,6 +47,7 @@ from ...stokes import apply_single_layer
 from ...suspension import check_placement
 from ...walls import WallFlow, Walls
 from .coupling import coupled_step
+from .flows import add_background_velocity, background_pressure
 from .interactions import PairBuffers, Sources, contact_force
 from .krylov import FrozenLU
 from .points import (
@@ -98,6 +100,7 @@ class _Frames(Frames):
     contact_force: list[Array] = field(default_factory=list)
     gap: list[Array] = field(default_factory=list)  # (K,) each: to the nearest other vesicle
     torque: list[Array] = field(default_factory=list)  # (inner walls,): on each, by the fluid
+    probe: list[Array] = field(default_factory=list)  # (K, probes, 3): u_x, u_y, p at each
 
     def upsample(self, m: int) -> None:
         """Resample every saved frame to m points (exact for band-limited data)."""
@@ -210,6 +213,20 @@ def _check_ensemble(configs: Sequence[Config]) -> None:
                 raise ValueError(f"ensemble members differ in physics.{name}")
         if c.output != configs[0].output:
             raise ValueError("ensemble members differ in [output]")
+        if c.probes != configs[0].probes:
+            raise ValueError("ensemble members differ in [probes]")
+
+
+def _add_probes(ds: xr.Dataset, points: Array, values: Array) -> None:
+    """The flow at the probes (``[probes]``), values (time, probe, 3): u_x, u_y, p."""
+    ds["probe_x"] = ("probe", points[:, 0], {"long_name": "x of each probe", "units": "a"})
+    ds["probe_y"] = ("probe", points[:, 1], {"long_name": "y of each probe", "units": "a"})
+    for c, name, long_name, units in ((0, "probe_velocity_x", "x velocity", "a shear_rate"),
+                                      (1, "probe_velocity_y", "y velocity", "a shear_rate"),
+                                      (2, "probe_pressure", "pressure", "mu shear_rate")):
+        ds[name] = (("time", "probe"), values[:, :, c], {
+            "long_name": f"{long_name} of the fluid at each probe (NaN inside a membrane)",
+            "units": units})
 
 
 def _add_azimuthal_inclination(ds: xr.Dataset, centre: Array) -> None:
@@ -343,6 +360,8 @@ class _Stepper:
         self.pair_buffers = PairBuffers()
         self.coupled = interacting or walls is not None  # one failure stops all
         self.contact = configs[0].contact
+        probes = configs[0].probes
+        self.probe_points = np.array(probes.points if probes else np.zeros((0, 2)), dtype=float)
         num = self.numerics = configs[0].numerics
         self.k, self.n, self.dt = len(configs), num.points, num.dt
         pts = [initial_points(c) for c in configs]
@@ -377,7 +396,8 @@ class _Stepper:
         state.frames.add(time=0.0, positions=x0, tension=np.full((k, n), np.nan),  # no
                          labels=labels0, step_size=0.0, steps=0, rejected=0, points=n,  # tension
                          strain=np.full((k, 2, 2), np.nan),  # nor velocity yet
-                         **self._contact_frame(), gap=self._gaps(x0), torque=self._torque())
+                         **self._contact_frame(), gap=self._gaps(x0), torque=self._torque(),
+                         probe=np.full((k, len(self.probe_points), 3), np.nan))
         state.level = self.numerics.startup if self.scheme.order > 1 else 0
         state.area_prev, state.length_prev = self.area0.copy(), self.length0.copy()
         self._follow(state)
@@ -455,7 +475,8 @@ class _Stepper:
                              labels=state.labels, step_size=state.smallest, steps=state.step,
                              rejected=state.rejected, points=self.n,
                              strain=self._strain(state), **self._contact_frame(),
-                             gap=self._gaps(state.history[0]), torque=self._torque())
+                             gap=self._gaps(state.history[0]), torque=self._torque(),
+                             probe=self._probe(state, sigma))
             state.smallest = np.inf
         outgrew = self._outgrown(state, t, area, length, live) if self.refining else (
             np.zeros(self.k, dtype=bool))
@@ -507,6 +528,8 @@ class _Stepper:
         stresses: list[tuple[Array, Array]] = []
         for i, (ds, config) in enumerate(zip(out, self.configs, strict=True)):
             end = ds.sizes["time"]
+            if len(self.probe_points):
+                _add_probes(ds, self.probe_points, np.stack([p[i] for p in frames.probe])[:end])
             if self.coupled:
                 ds["minimum_gap"] = ("time", np.array([g[i] for g in frames.gap])[:end], {
                     "long_name": "distance from the membrane to the nearest other membrane "
@@ -706,6 +729,36 @@ class _Stepper:
         if self.walls is not None:
             clear = self.walls.clearance(positions)
             out = np.where((out < 0.0) | (clear < 0.0), -1.0, np.minimum(out, clear))
+        return out
+
+    def _probe(self, state: _State, sigma: Array) -> Array:
+        """The flow at the probes, (K, probes, 3): velocity and pressure
+        (:func:`mcvesicle.probes.layer_flow` and the background flow's), from the accepted
+        step's positions, tension (with the contact force) and membrane velocity; in a
+        suspension that of all vesicles, the same for each, else each vesicle's own."""
+        points, k = self.probe_points, self.k
+        out = np.full((k, len(points), 3), np.nan)
+        if not len(points):
+            return out
+        x = state.history[0]
+        curve = curve_of(x)
+        physics = self.physics
+        force = elastic_force(curve, physics.bending, physics.curvature, sigma,
+                              physics.capillary)
+        push = self._contact(x) if self.interacting else None
+        if push is not None:
+            force = force + push
+        q = (1.0 - physics.viscosity_ratio)[:, None] * state.velocity[0]
+        background = np.zeros((1, 2 * len(points)))
+        add_background_velocity(physics.flow, points[None, :, 0], points[None, :, 1],
+                                physics.width, 1.0, background)
+        groups = [np.arange(k)] if self.coupled else [np.array([i]) for i in range(k)]
+        for rows in groups:
+            velocity, pressure = layer_flow(curve_of(x[rows]), force[rows], q[rows], points)
+            out[rows, :, 0] = velocity[:, 0] + background[0, :len(points)]
+            out[rows, :, 1] = velocity[:, 1] + background[0, len(points):]
+            out[rows, :, 2] = pressure + background_pressure(physics.flow, points[:, 0],
+                                                             physics.width)
         return out
 
     def _torque(self) -> Array:
