@@ -17,8 +17,12 @@ def test_report_has_every_figure_table_and_movie(tmp_path: Path) -> None:
     text = report.read_text(encoding="utf-8")
     for title in ("Fig. 2", "Fig. 3a", "Fig. 3b", "Fig. 4", "Fig. 5", "Fig. 6"):
         assert f"<h2>{title}" in text
-    # Figs. 2, 3a, 3b and 5 have one image each, Fig. 4 two and Fig. 6 three.
-    assert len(re.findall(r'<img src="data:image/png;base64,', text)) == 9
+    # Figs. 2, 3a, 3b and 5 have one image each, Fig. 4 two, Fig. 6 three, the probe one.
+    assert len(re.findall(r'<img src="data:image/png;base64,', text)) == 10
+    assert "<h2>Beyond the paper: the pressure probe" in text
+    # the material's pressure signal decays as a stresslet's, 1 / r^2
+    exponents = [float(e) for e in re.findall(r"decaying as r\^(-?\d+\.\d+)", text)]
+    assert len(exponents) == 3 and all(abs(e + 2) < 0.05 for e in exponents)
     assert text.count("<tr><td>E") >= 8  # the errata table
     assert "swinging (paper: swinging)" in text and "tumbling (paper: tumbling)" in text
     assert "with the derived closure" in text and "with the printed beta" in text  # evidence

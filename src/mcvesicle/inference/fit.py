@@ -20,12 +20,14 @@ Stages (``model = "auto"``):
    than 10 %, candidate modes are fitted with the boundary-integral engine
    (:func:`.models.bim_series`): M = 2 from the theory's solution, then the modes whose
    passage frequency M/(4 pi) carries the most power in the series, from a grid of
-   starts, until one explains the data to within 1.5 times the noise (without D or a
-   theory solution, with the reduced area fitted and lambda assumed to be 1 unless given).
-   The finite-difference Jacobian is one batched ensemble run. The M with the smallest
-   residual is reported, with the residuals of those tried. If even that one misses the
-   data, it is fitted once more with finer simulations (half the step, 1.5 times the
-   points), from its coarse solution.
+   starts, until one explains the data (EXPLAINED: within 10 % of the noise). Each fit has the
+   reduced area among its unknowns (from D's, else the theory's, else
+   NOMINAL_REDUCED_AREA), and lambda when D is measured and lambda not given; without D,
+   lambda is the given one or assumed to be 1. The finite-difference Jacobian is one
+   batched ensemble run. The M with the smallest residual is reported, with the residuals
+   of those tried. If even that one misses the data, it and a close second (within RIVAL
+   of its residual) are fitted once more with finer simulations (half the step, 1.5 times
+   the points), each from its coarse solution.
 
 Standard errors come from the local curvature of the misfit, cov = s^2 (J^T J)^-1 with
 s^2 the residual variance; derived quantities by linear propagation. They describe the
@@ -66,6 +68,10 @@ K_BOLTZMANN = 1.380649e-23
 NOMINAL_REDUCED_AREA = 0.99
 #: The largest kappa_bar/C the full simulations try.
 K_LARGEST = 60.0
+#: A model explains the data when its rms residual is at most this times the noise.
+EXPLAINED = 1.1
+#: A second mode within this factor of the best one's residual is refined too.
+RIVAL = 1.5
 
 
 @dataclass(frozen=True)
@@ -446,11 +452,14 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
                                               axis=1)), np.inf)
         starts = starts[np.argsort(misfit)[:1]]
     p = starts.shape[1]
-    # B/<B> = 1 + eps kappa_bar cos(...) must stay positive, k < 1/(eps C): a set beyond
-    # that is refused by its configuration and counts as the worst misfit (simulate)
+    # B/<B> = 1 + eps kappa_bar cos(...) must stay positive, k < 1/(eps C): a bound where D
+    # pins the reduced area; without D the reduced area is free, and a set beyond the limit
+    # is refused by its configuration and counts as the worst misfit (simulate)
+    k_max = (min(K_LARGEST, 0.95 / (eps_from_reduced_area(reduced_area) * options.c))
+             if obs.deformation is not None else K_LARGEST)
     lower = [0.0, -np.inf, -np.inf] + ([math.log(0.01)] if fit_lambda else []) + [
         math.log(1e-5)]
-    upper = [K_LARGEST, np.inf, np.inf] + ([math.log(100.0)] if fit_lambda else []) + [
+    upper = [k_max, np.inf, np.inf] + ([math.log(100.0)] if fit_lambda else []) + [
         math.log(0.4)]
     sol = _least_squares(residuals, starts[0], np.array(lower), np.array(upper),
                          np.full(p, 1e-4), 30)
@@ -480,7 +489,7 @@ def infer(obs: Observation, options: Options = Options(),
     theory = fit_theory(obs, options.viscosity_ratio)
     notes = list(theory.notes)
     usable = theory.failure is None
-    explained = usable and theory.rms <= 1.1 * max(noise, 1e-6)
+    explained = usable and theory.rms <= EXPLAINED * max(noise, 1e-6)
     fit = Fit(theory.k, Estimate(2, 0.0), theory.reduced_area, theory.viscosity_ratio,
               theory.psi, theory.phi0, "", "theory", theory.rms, noise, obs.tau, obs.angle,
               theory.fitted, {2: theory.rms}, notes)
@@ -503,8 +512,7 @@ def infer(obs: Observation, options: Options = Options(),
                              "the full simulations fit the reduced area with lambda assumed to "
                              "be 1; give --viscosity-ratio or a deformation column")
         # Modes in order of plausibility: 2 (from the theory's solution), the dominant
-        # passage frequency, then the other candidates; stop once one explains the data
-        # to within half as much again as the noise.
+        # passage frequency, then the other candidates; stop once one explains the data.
         order = [m for m in dict.fromkeys([2, *dominant_modes(obs, count=8),
                                            *options.modes]) if m in options.modes]
         results: list[_Bim] = []
@@ -515,23 +523,25 @@ def infer(obs: Observation, options: Options = Options(),
                      if m == 2 and usable else None)
             lam0 = theory.viscosity_ratio.value if m == 2 and usable else 1.0
             results.append(fit_bim(obs, m, ra, lam_given, lam0, start, options))
-            if min(r.rms for r in results) <= 1.5 * max(noise, 1e-6):
+            if min(r.rms for r in results) <= EXPLAINED * max(noise, 1e-6):
                 break
-        best = min(results, key=lambda r: r.rms)
-        if best.rms > 1.5 * max(noise, 1e-6):
-            # The best mode still misses the data: refine the simulations once (half the
-            # step, 1.5 times the points) and start from the coarse solution.
+        results.sort(key=lambda r: r.rms)
+        if results[0].rms > EXPLAINED * max(noise, 1e-6):
+            # No mode explains the data: refine the simulations once (half the step, 1.5
+            # times the points) for the best mode and a close second, each from its coarse
+            # solution (the coarse model's own error can rank them the wrong way round)
             coarse = options.resolution
             fine = replace(options, resolution=BimResolution(
                 2 * round(0.75 * coarse.points), 0.5 * coarse.dt))
-            say(f"boundary-integral fit, M = {best.mode}, finer: N {fine.resolution.points}, "
-                f"dt {fine.resolution.dt:g}")
-            lam0 = best.viscosity_ratio.value
-            refined = fit_bim(obs, best.mode, best.reduced_area.value, lam_given, lam0,
-                              (best.k.value, best.phase.value, best.phi0.value), fine)
-            if refined.rms < best.rms:
-                results = [r for r in results if r.mode != best.mode] + [refined]
-                best = refined
+            for r in [r for r in results[:2] if r.rms <= RIVAL * results[0].rms]:
+                say(f"boundary-integral fit, M = {r.mode}, finer: N {fine.resolution.points}, "
+                    f"dt {fine.resolution.dt:g}")
+                refined = fit_bim(obs, r.mode, r.reduced_area.value, lam_given,
+                                  r.viscosity_ratio.value, (r.k.value, r.phase.value,
+                                                            r.phi0.value), fine)
+                if refined.rms < r.rms:
+                    results = [q for q in results if q is not r] + [refined]
+        best = min(results, key=lambda r: r.rms)
         fit = Fit(best.k, Estimate(best.mode, 0.0), best.reduced_area, best.viscosity_ratio,
                   best.phase, best.phi0, "", "bim", best.rms, noise, obs.tau, obs.angle,
                   best.fitted, {r.mode: r.rms for r in results}, notes)

@@ -34,6 +34,7 @@ from ..plots import (
 from ..plots.style import plt
 from ..regimes import classify
 from ..simulate import run, run_ensemble
+from .studies import PROBE_CASES, PROBE_DISTANCES, plot_pressure_probe, pressure_probe
 from .theory_figures import fig5
 
 Progress = Callable[[str], None]
@@ -439,10 +440,33 @@ def reproduce(out: Path, quick: bool = True, progress: Progress | None = None,
                                title=rf"$M = 4$, $\bar\kappa/\mathcal{{C}}$ = {k:g}")
             p6.movies.append(Path(path).name)
 
+    say("beyond the paper: the pressure probe")
+    panels.append(pressure_probe_panel(out, res))
+
     rows = errata_rows(errata) if errata is not None else []
     say("errata evidence")
     return write_report(out, panels, validation, rows, "quick" if quick else "full",
                         time.perf_counter() - start, errata_evidence())
+
+
+def pressure_probe_panel(out: Path, res: Resolution) -> Panel:
+    """The pressure probe the paper's conclusion proposes (docs/studies.md): the pressure
+    at a fixed point across the flow, its decay with distance and its harmonics."""
+    start = time.perf_counter()
+    study = pressure_probe(res.points, 16 * np.pi)
+    image = plot_pressure_probe(study, out / "pressure_probe.png")
+    findings = [f"uniform membrane: steady pressure at the probes (rms "
+                f"{float(np.std(study.pressure['uniform'][study.tau >= 1.0])):.1g})"]
+    for label, _, _ in PROBE_CASES[:-1]:
+        a = study.harmonics(label)
+        findings.append(f"{label}: the material's signal at r = 2 is "
+                        f"{study.signal(label)[1]:.3g}, decaying as "
+                        f"r^{study.decay_exponent(label):.2f}; harmonics h = 2 and 4 of "
+                        f"1/(4 pi): {a[1]:.2g} and {a[3]:.2g}")
+    return Panel("probe", "Beyond the paper: the pressure probe", [image],
+                 f"eps = 0.01, Q = 3, C = 1, lambda = 1, probes at (0, r) for r = "
+                 f"{', '.join(f'{d:g}' for d in PROBE_DISTANCES)}, N = {res.points}, defaults",
+                 findings, time.perf_counter() - start)
 
 
 def _movies(out: Path, sims: dict[float, xr.Dataset], panel: Panel) -> None:

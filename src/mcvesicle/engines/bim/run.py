@@ -225,7 +225,8 @@ def _add_probes(ds: xr.Dataset, points: Array, values: Array) -> None:
                                       (1, "probe_velocity_y", "y velocity", "a shear_rate"),
                                       (2, "probe_pressure", "pressure", "mu shear_rate")):
         ds[name] = (("time", "probe"), values[:, :, c], {
-            "long_name": f"{long_name} of the fluid at each probe (NaN inside a membrane)",
+            "long_name": f"{long_name} of the fluid at each probe (NaN inside a membrane or "
+                         "too near one, and at t = 0)",
             "units": units})
 
 

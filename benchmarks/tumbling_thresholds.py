@@ -1,0 +1,55 @@
+"""Does every even M tumble at a large enough kappa_bar/C? The tumbling threshold per mode,
+reduced area and viscosity ratio (docs/studies.md, "Not covered yet").
+
+Run: ``python benchmarks/tumbling_thresholds.py [--modes 2 3 4 5 6 8] [--reduced-areas 0.99
+0.9 0.8] [--ratios 1 3] [--points 64] [--dt 0.01] [--t-end 40] [--no-theory]`` (more than
+an hour on one core). The paper's family (Q 3, C 1, phase 0) at each reduced
+area, from the ellipse at pi/4: the amplitudes of ``mcvesicle.paper.studies.THRESHOLD_SCAN``
+below the positivity limit of B (kappa_bar/C < 1/eps), each run to t_end by the
+boundary-integral engine (fixed steps) and by the theory's modal model with full advection,
+and classified over the last 70 %. Each cell: the bracket of the threshold, boundary
+integrals / theory; "none up to K": no amplitude tumbled, K the largest the positivity
+limit allows.
+"""
+
+from __future__ import annotations
+
+import argparse
+
+from mcvesicle.paper.studies import tumbling_thresholds
+from mcvesicle.parameters import eps_from_reduced_area
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--modes", type=int, nargs="+", default=[2, 3, 4, 5, 6, 8])
+    parser.add_argument("--reduced-areas", type=float, nargs="+", default=[0.99, 0.9, 0.8])
+    parser.add_argument("--ratios", type=float, nargs="+", default=[1.0, 3.0])
+    parser.add_argument("--points", type=int, default=64)
+    parser.add_argument("--dt", type=float, default=0.01)
+    parser.add_argument("--t-end", type=float, default=40.0)
+    parser.add_argument("--no-theory", action="store_true")
+    args = parser.parse_args()
+    modes, areas, ratios = tuple(args.modes), tuple(args.reduced_areas), tuple(args.ratios)
+    bim = tumbling_thresholds(modes, areas, ratios, "bim", args.points, args.dt, args.t_end)
+    theory = (None if args.no_theory else
+              tumbling_thresholds(modes, areas, ratios, "theory", t_end=args.t_end))
+    columns = [(ra, lam) for ra in areas for lam in ratios]
+    print("| M | " + " | ".join(f"R_A {ra:g}, lambda {lam:g} (1/eps = "
+                                 f"{1 / eps_from_reduced_area(ra):.3g})" for ra, lam in columns)
+          + " |")
+    print("| --- |" + " --- |" * len(columns))
+    for m in modes:
+        cells = []
+        for ra, lam in columns:
+            b = bim[(m, ra, lam)]
+            cell = b.text() + (f" (failed at {', '.join(f'{k:g}' for k in b.failed)})"
+                               if b.failed else "")
+            if theory is not None:
+                cell += " / " + theory[(m, ra, lam)].text()
+            cells.append(cell)
+        print(f"| {m} | " + " | ".join(cells) + " |")
+
+
+if __name__ == "__main__":
+    main()
