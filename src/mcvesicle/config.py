@@ -293,7 +293,8 @@ class Probes(BaseModel):
     """Fixed points where the flow is recorded at every saved frame (``[probes]``,
     boundary-integral engine): the fluid's velocity and pressure there
     (:mod:`mcvesicle.probes`), in ``probe_velocity_x``, ``probe_velocity_y`` and
-    ``probe_pressure`` (time, probe); NaN while a membrane covers a point, and at t = 0."""
+    ``probe_pressure`` (time, probe); NaN while a membrane covers a point or passes nearer
+    than 6 h / 2^14 to it, and at t = 0."""
 
     model_config = _STRICT
     points: tuple[tuple[Float, Float], ...] = Field(min_length=1)  # [x, y] in units of a
