@@ -19,7 +19,7 @@ import argparse
 
 import numpy as np
 
-from mcvesicle.paper.studies import FIG6_SCAN, fig6_m4_regimes
+from mcvesicle.paper.studies import FIG6_SCAN, bracket, fig6_m4_regimes
 
 
 def main() -> None:
@@ -42,7 +42,7 @@ def main() -> None:
           + " | threshold in | paper's pair (2 swings, 4 tumbles) |")
     print("| --- | --- |" + " --- |" * (len(scan) + 2))
     for c in args.c:
-        cells, calm, tumbles = [], [], []
+        cells = []
         for k in scan:
             if (c, k) not in result:
                 cells.append("-")
@@ -50,14 +50,12 @@ def main() -> None:
             regime, _, status = result[(c, k)]
             cells.append(("T" if regime == "tumbling" else regime[0].upper())
                          + ("" if status == "complete" else " (failed)"))
-            (tumbles if regime == "tumbling" else calm).append(k)
-        low = max((k for k in calm if not tumbles or k < min(tumbles)), default=None)
-        bracket = (f"({low:g}, {min(tumbles):g}]" if tumbles and low is not None
-                   else "none tumbles" if not tumbles else f"below {min(tumbles):g}")
-        pair = [result.get((c, k), ("-",))[0] for k in (2.0, 4.0)]
+        row = {k: v for (rc, k), v in result.items() if rc == c}
+        pair = [row.get(k, ("-",))[0] for k in (2.0, 4.0)]
         verdict = ("B not positive at 4" if pair[1] == "-" else
                    "holds" if pair[0] != "tumbling" and pair[1] == "tumbling" else "no")
-        print(f"| {c:g} | {0.1 * c:g} | " + " | ".join(cells) + f" | {bracket} | {verdict} |")
+        print(f"| {c:g} | {0.1 * c:g} | " + " | ".join(cells)
+              + f" | {bracket(row).text()} | {verdict} |")
     print("\n(S swinging, T tumbling, U unsettled, - not run: B would not stay positive)")
 
 

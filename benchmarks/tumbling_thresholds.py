@@ -2,14 +2,14 @@
 reduced area and viscosity ratio (docs/studies.md, "Not covered yet").
 
 Run: ``python benchmarks/tumbling_thresholds.py [--modes 2 3 4 5 6 8] [--reduced-areas 0.99
-0.9 0.8] [--ratios 1 3] [--points 64] [--dt 0.01] [--t-end 40] [--no-theory]`` (more than
-an hour on one core). The paper's family (Q 3, C 1, phase 0) at each reduced
-area, from the ellipse at pi/4: the amplitudes of ``mcvesicle.paper.studies.THRESHOLD_SCAN``
-below the positivity limit of B (kappa_bar/C < 1/eps), each run to t_end by the
-boundary-integral engine (fixed steps) and by the theory's modal model with full advection,
-and classified over the last 70 %. Each cell: the bracket of the threshold, boundary
-integrals / theory; "none up to K": no amplitude tumbled, K the largest the positivity
-limit allows.
+0.9 0.8] [--ratios 1 3] [--points 64] [--dt 0.01] [--t-end 40] [--no-theory]`` (hundreds of
+runs to t_end; fewer modes or ``--no-theory`` take less). The paper's family (Q 3, C 1,
+phase 0) at each reduced area, from the ellipse at pi/4: the amplitudes of
+``mcvesicle.paper.studies.THRESHOLD_SCAN`` below the positivity limit of B
+(kappa_bar/C < 1/eps), each run to t_end by the boundary-integral engine (fixed steps)
+and by the theory's modal model with full advection, and classified over the last 70 %.
+Each cell: the bracket of the threshold, boundary integrals / theory; "none up to K": no
+amplitude tumbled, K the largest the positivity limit allows.
 """
 
 from __future__ import annotations

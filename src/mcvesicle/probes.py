@@ -12,7 +12,8 @@ that go with the Stokeslet and the stresslet kernels of :mod:`mcvesicle.stokes`,
     P_D[q](x) = 1/pi     int_Gamma ( -(q . n_y) / rho^2 + 2 (r . q)(r . n_y) / rho^4 ) ds_y
 
 (each kernel pair solves grad p = laplacian u, div u = 0 away from y: ``tests/test_probes.py``
-checks it symbolically). Each integral is the trapezoidal rule on the curve and densities
+checks it symbolically). Each integral is the trapezoidal rule (the velocities by
+:func:`mcvesicle.stokes.off_curve_sums`) on the curve and densities
 resampled (FFT, exact for band-limited data) to the fewest 2^k N nodes that put the point
 FAR of their spacings away: the close evaluation by upsampling, spectrally accurate at any
 distance down to FAR h / MAX_UPSAMPLE (4e-5 for N 64 on a vesicle of radius 1). Points
@@ -27,6 +28,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from .close_evaluation import FAR
 from .geometry import FASTMATH, Curve, points_inside, resample_fft
+from .stokes import off_curve_sums
 
 Array = NDArray[np.float64]
 
@@ -36,34 +38,23 @@ MAX_UPSAMPLE = 2**14
 
 
 @numba.njit(cache=True, fastmath=FASTMATH)
-def _flow_sums(tx: Array, ty: Array, x: Array, y: Array, dx: Array, dy: Array,
-               speed: Array, f: Array, q: Array, velocity: Array, pressure: Array) -> None:
-    """Add to velocity (M, 2) and pressure (M,) the trapezoidal S[f] + D[q] and
-    P_S[f] + P_D[q] of one curve (n,) at the targets (tx, ty) (M,); f, q stacked (2n,)."""
+def _pressure_sums(tx: Array, ty: Array, x: Array, y: Array, dx: Array, dy: Array,
+                   speed: Array, f: Array, q: Array, pressure: Array) -> None:
+    """Add to pressure (M,) the trapezoidal P_S[f] + P_D[q] of one curve (n,) at the
+    targets (tx, ty) (M,); f, q stacked (2n,)."""
     n = x.shape[0]
     h = 2.0 * np.pi / n
     for i in range(tx.shape[0]):
-        ux = uy = p = 0.0
+        p = 0.0
         for m in range(n):
             rx, ry = tx[i] - x[m], ty[i] - y[m]
-            r2 = rx * rx + ry * ry
-            inv = 1.0 / r2
-            fx, fy = f[m] * speed[m], f[n + m] * speed[m]  # f ds = f s' d alpha
-            qx, qy = q[m], q[n + m]
-            # S[f], P_S[f]
-            rf = (rx * fx + ry * fy) * inv
-            log_r = -0.5 * np.log(r2)
-            ux += (log_r * fx + rx * rf) / (4.0 * np.pi)
-            uy += (log_r * fy + ry * rf) / (4.0 * np.pi)
-            p += rf / (2.0 * np.pi)
-            # D[q], P_D[q]: n ds = (y', -x') d alpha
+            inv = 1.0 / (rx * rx + ry * ry)
+            # P_S[f]: f ds = f s' d alpha
+            p += (rx * f[m] + ry * f[n + m]) * speed[m] * inv / (2.0 * np.pi)
+            # P_D[q]: n ds = (y', -x') d alpha
             rn = (rx * dy[m] - ry * dx[m]) * inv
-            rq = (rx * qx + ry * qy) * inv
-            ux += rn * rq * rx / np.pi
-            uy += rn * rq * ry / np.pi
-            p += (-(qx * dy[m] - qy * dx[m]) * inv + 2.0 * rq * rn) / np.pi
-        velocity[i, 0] += h * ux
-        velocity[i, 1] += h * uy
+            rq = (rx * q[m] + ry * q[n + m]) * inv
+            p += (-(q[m] * dy[m] - q[n + m] * dx[m]) * inv + 2.0 * rq * rn) / np.pi
         pressure[i] += h * p
 
 
@@ -101,10 +92,14 @@ def layer_flow(curves: Curve, force: ArrayLike, q: ArrayLike | None, points: Arr
                 fine_f = np.concatenate([resample_fft(f[j, :n], m), resample_fft(f[j, n:], m)])
                 fine_q = np.concatenate([resample_fft(qs[j, :n], m),
                                          resample_fft(qs[j, n:], m)])
+                tx, ty = np.ascontiguousarray(pts[at, 0]), np.ascontiguousarray(pts[at, 1])
                 part_u, part_p = np.zeros((at.size, 2)), np.zeros(at.size)
-                _flow_sums(np.ascontiguousarray(pts[at, 0]), np.ascontiguousarray(pts[at, 1]),
-                           curve.x, curve.y, curve.dx, curve.dy, curve.speed, fine_f, fine_q,
-                           part_u, part_p)
+                off_curve_sums(tx, ty, np.full(at.size, -1), curve.x[None], curve.y[None],
+                               curve.dx[None], curve.dy[None], curve.speed[None],
+                               fine_f[None], fine_q[None], np.zeros(1), part_u,
+                               np.zeros((1, at.size), dtype=bool))
+                _pressure_sums(tx, ty, curve.x, curve.y, curve.dx, curve.dy, curve.speed,
+                               fine_f, fine_q, part_p)
                 velocity[at] += part_u
                 pressure[at] += part_p
                 todo[at] = False

@@ -323,10 +323,11 @@ def fit_theory(obs: Observation, viscosity_ratio: float | None) -> _Theory:
     x, cov = best.x, best.cov
     # a solution at the end of a range (k at its largest, mu at either end; k = 0 is a
     # homogeneous membrane) is not the theory's answer but where its search stopped
-    at_bound = [name for name, value, limit in (("kappa_bar/C", x[0], upper[0]),
-                                                *([("mu", x[3], lower[3]), ("mu", x[3], upper[3])]
-                                                  if p == 4 else []))
-                if abs(value - limit) <= 1e-6 * abs(limit)]
+    def at(value: float, limit: float) -> bool:
+        return abs(value - limit) <= 1e-6 * abs(limit)
+
+    at_bound = (["kappa_bar/C"] if at(x[0], upper[0]) else []) + (
+        ["mu"] if p == 4 and (at(x[3], lower[3]) or at(x[3], upper[3])) else [])
     k = Estimate(float(x[0]), _stderr(cov, 0))
     psi = Estimate(float(x[1] % (2 * np.pi)), _stderr(cov, 1))
     phi0 = Estimate(float(x[2]), _stderr(cov, 2))

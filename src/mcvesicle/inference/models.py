@@ -22,6 +22,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cache
 
 import numpy as np
 from numpy.typing import NDArray
@@ -144,6 +145,7 @@ def bim_series(tau: Array, vesicles: Sequence[PaperParameters],
 LEAST_REDUCED_AREA = 0.52
 
 
+@cache
 def _mode2_deformation(ra: float) -> float:
     x, y, _ = shape_with_reduced_area(ra, {2: (1.0, 0.0)}, 128)
     return float(Curve.from_points(x, y).deformation())

@@ -13,9 +13,12 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import xarray as xr
 from numpy.typing import NDArray
 
 from ..config import parse_config
+from ..parameters import eps_from_reduced_area
+from ..regimes import classify
 from ..simulate import run_ensemble
 
 Array = NDArray[np.float64]
@@ -117,8 +120,6 @@ def fig6_m4_regimes(cs: tuple[float, ...], amplitudes: tuple[float, ...] = FIG6_
     (regime, half the peak-to-peak swing, status)}, the regime by
     :func:`mcvesicle.regimes.classify` over the last 70 %. Sets whose stiffness would not
     stay positive (eps C kappa_bar/C >= 1) are left out."""
-    from ..regimes import classify
-
     keys = [(c, k) for c in cs for k in amplitudes if 0.1 * c * k < 1.0]
     engine: dict[str, object] = (
         {"engine": "bim", "numerics": {"points": points, "dt": dt, "t_end": t_end,
@@ -131,11 +132,17 @@ def fig6_m4_regimes(cs: tuple[float, ...], amplitudes: tuple[float, ...] = FIG6_
         "paper": {"eps": 0.1, "Q": 3.0, "C": c, "lambda": 1.0, "M": 4, "kappa_bar_over_C": k},
         "initial": {"kind": "ellipse", "inclination": inclination},
         "output": {"save_every": max(1, round(0.05 / dt))}}) for c, k in keys]
-    out = {}
-    for key, ds in zip(keys, run_ensemble(configs), strict=True):
+    return {key: _regime(ds) for key, ds in zip(keys, run_ensemble(configs), strict=True)}
+
+
+def _regime(ds: xr.Dataset) -> tuple[str, float, str]:
+    """A run's regime over its last 70 % (``failed`` when it stopped too early to tell),
+    half its peak-to-peak swing, and its status."""
+    try:
         verdict = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.3)
-        out[key] = (verdict.regime, float(verdict.amplitude), str(ds.attrs["status"]))
-    return out
+    except ValueError:  # too few frames left
+        return "failed", float("nan"), str(ds.attrs["status"])
+    return verdict.regime, float(verdict.amplitude), str(ds.attrs["status"])
 
 
 #: The amplitudes kappa_bar/C a tumbling-threshold scan tries (those that keep B positive).
@@ -144,7 +151,7 @@ THRESHOLD_SCAN = (0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 4.0, 6.0, 8.0, 12.0, 16.0, 24.0
 
 @dataclass(frozen=True)
 class Bracket:
-    """The tumbling threshold of one (M, R_A, lambda) as the scan brackets it."""
+    """A tumbling threshold in kappa_bar/C as a scan of amplitudes brackets it."""
 
     below: float | None  # the largest amplitude under the first tumbling one that does not
     above: float | None  # the smallest amplitude that tumbles (None: none does)
@@ -159,11 +166,11 @@ class Bracket:
         return f"({self.below:g}, {self.above:g}]"
 
 
-def _bracket(regimes: dict[float, tuple[str, str]]) -> Bracket:
-    """From {amplitude: (regime, status)}; a run that stopped early counts as neither
-    side."""
+def bracket(regimes: dict[float, tuple[str, float, str]]) -> Bracket:
+    """From {amplitude: (regime, swing, status)}; a run that stopped early counts as
+    neither side."""
     amplitudes = sorted(regimes)
-    failed = tuple(k for k in amplitudes if regimes[k][1] != "complete")
+    failed = tuple(k for k in amplitudes if regimes[k][2] != "complete")
     known = [k for k in amplitudes if k not in failed]
     tumbles = [k for k in known if regimes[k][0] == "tumbling"]
     above = tumbles[0] if tumbles else None
@@ -181,9 +188,6 @@ def tumbling_thresholds(modes: tuple[int, ...], reduced_areas: tuple[float, ...]
     ``t_end`` from the ellipse at pi/4 (the boundary-integral engine at N ``points``, fixed
     steps ``dt``; or ``engine = "theory"``, the modal model with full advection) and
     classified over its last 70 %."""
-    from ..parameters import eps_from_reduced_area
-    from ..regimes import classify
-
     out = {}
     for ra in reduced_areas:
         eps = float(eps_from_reduced_area(ra))
@@ -203,15 +207,6 @@ def tumbling_thresholds(modes: tuple[int, ...], reduced_areas: tuple[float, ...]
                 for m, k in keys]
             runs = run_ensemble(configs)
             for m in modes:
-                regimes = {}
-                for (mode, k), ds in zip(keys, runs, strict=True):
-                    if mode != m:
-                        continue
-                    try:
-                        regime = classify(ds["time"].values, ds["inclination_angle"].values,
-                                          discard=0.3).regime
-                    except ValueError:  # stopped too early to classify
-                        regime = "failed"
-                    regimes[k] = (regime, str(ds.attrs["status"]))
-                out[(m, ra, lam)] = _bracket(regimes)
+                out[(m, ra, lam)] = bracket({k: _regime(ds) for (mode, k), ds
+                                             in zip(keys, runs, strict=True) if mode == m})
     return out

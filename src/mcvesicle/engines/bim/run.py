@@ -755,7 +755,8 @@ class _Stepper:
                                 physics.width, 1.0, background)
         groups = [np.arange(k)] if self.coupled else [np.array([i]) for i in range(k)]
         for rows in groups:
-            velocity, pressure = layer_flow(curve_of(x[rows]), force[rows], q[rows], points)
+            velocity, pressure = layer_flow(curve if self.coupled else curve_of(x[rows]),
+                                            force[rows], q[rows], points)
             out[rows, :, 0] = velocity[:, 0] + background[0, :len(points)]
             out[rows, :, 1] = velocity[:, 1] + background[0, len(points):]
             out[rows, :, 2] = pressure + background_pressure(physics.flow, points[:, 0],
