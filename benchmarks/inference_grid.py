@@ -18,15 +18,14 @@ printed beside kappa_bar/C. Prints one row a case and the recovery rate.
 from __future__ import annotations
 
 import argparse
-import time
 from dataclasses import replace
 
 import numpy as np
 
 from mcvesicle.engines.bim.run import run_bim
 from mcvesicle.inference.data import observation
-from mcvesicle.inference.fit import infer
 from mcvesicle.inference.models import BimResolution, PaperParameters
+from mcvesicle.paper.studies import recover
 from mcvesicle.parameters import reduced_area_from_eps
 from mcvesicle.regimes import classify
 
@@ -65,26 +64,22 @@ def main() -> None:
         signal = float(np.degrees(np.sqrt(np.mean((clean - uniform) ** 2))))
         obs = observation(tau, clean + noise[: tau.size],
                           ds["deformation"].values if args.deformation else None)
-        start = time.perf_counter()
-        try:
-            fit = infer(obs)
-        except Exception as err:  # a case that fails counts as not recovered, and says why
-            print(f"| {eps} | {mode} | {k} | {phase:.2f} | {regime} | {signal:.2f} | "
-                  f"failed: {err} | | | | | | | no |", flush=True)
-            tried += 1
-            continue
-        elapsed = time.perf_counter() - start
-        kf = fit.kappa_bar_over_c
-        ok = int(fit.mode.value) == mode and abs(kf.value / k - 1) <= 0.1
-        recovered += ok
+        attempt = recover(obs, mode, k)
         tried += 1
+        recovered += attempt.recovered
+        fit = attempt.fit
+        if fit is None:
+            print(f"| {eps} | {mode} | {k} | {phase:.2f} | {regime} | {signal:.2f} | "
+                  f"failed: {attempt.error} | | | | | | | no |", flush=True)
+            continue
+        kf = fit.kappa_bar_over_c
         print(f"| {eps} | {mode} | {k} | {phase:.2f} | {regime} | {signal:.2f} | "
               f"{int(fit.mode.value)} | "
               f"{kf.value:.4g} | {100 * (kf.value / k - 1):+.1f} % | "
               f"{fit.reduced_area.value:.5f} ({truth.reduced_area:.5f}) | "
               f"{fit.eps.value * kf.value:.3f} ({eps * k:.3f}) | "
-              f"{np.degrees(fit.rms):.2f} / {np.degrees(fit.noise):.2f} | {elapsed:.0f} s | "
-              f"{'yes' if ok else 'no'} |", flush=True)
+              f"{np.degrees(fit.rms):.2f} / {np.degrees(fit.noise):.2f} | "
+              f"{attempt.seconds:.0f} s | {'yes' if attempt.recovered else 'no'} |", flush=True)
     print(f"\nrecovered {recovered} of {tried}")
 
 

@@ -13,7 +13,7 @@ from mcvesicle.cli import app
 from mcvesicle.engines.bim.run import run_bim
 from mcvesicle.engines.theory import AngleEquation
 from mcvesicle.geometry import Curve, shape_with_reduced_area
-from mcvesicle.inference.data import DataError, observation
+from mcvesicle.inference.data import DataError, observation, read_observation
 from mcvesicle.inference.fit import K_BOLTZMANN, Options, fit_theory, infer, noise_level
 from mcvesicle.inference.models import (
     BimResolution,
@@ -21,6 +21,7 @@ from mcvesicle.inference.models import (
     reduced_area_from_deformation,
     theory_angles,
 )
+from mcvesicle.io import write_trajectory
 from mcvesicle.parameters import reduced_area_from_eps
 
 NOISE = np.radians(1.0)
@@ -213,3 +214,62 @@ def test_cli_refuses_a_csv_without_the_angle_column(tmp_path: Path):
     csv.write_text("time,angle\n0,1\n")
     result = CliRunner().invoke(app, ["infer", str(csv), "--out", str(tmp_path / "f.json")])
     assert result.exit_code == 2 and "inclination_angle" in result.stderr
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"angle": None, "pressure": None}, "nothing to fit"),
+    ({"probe": None}, "--probe X Y"),
+    ({"few": True}, "column 'pressure' has 10 values"),
+])
+def test_a_pressure_series_is_checked(change, message):
+    tau, angle = _series()
+    pressure = 0.1 + 0.01 * np.sin(tau)
+    if change.get("few"):
+        pressure[10:] = np.nan
+    kwargs = {"angle": angle, "pressure": pressure, "probe": (0.0, 2.0)}
+    kwargs.update({k: v for k, v in change.items() if k != "few"})
+    with pytest.raises(DataError, match=message):
+        observation(tau, kwargs["angle"], pressure=kwargs["pressure"], probe=kwargs["probe"])
+
+
+def test_the_pressure_at_a_probe_alone_gives_the_mode_and_amplitude(tmp_path: Path):
+    """End to end from a trajectory with probes: a mode-2 vesicle (eps 0.01, kappa_bar/C 0.8)
+    simulated finer than the fit (N 48, dt 0.00125 against N 32, dt 0.0025), its pressure
+    at (0, 2) with 1 % noise and no angle; the fit finds M = 2 and kappa_bar/C within 2 %
+    (the benchmark's error on this case is below 0.1 %)."""
+    truth = PaperParameters(0.8, reduced_area_from_eps(0.01), 1.0, 1.0, np.pi / 4, 2)
+    ds = run_bim(truth.config(2 * np.pi, BimResolution(48, 0.00125), 40, (0.0, 2.0)))
+    p = ds["probe_pressure"].values[:, 0]
+    assert np.isnan(p[0]) and np.all(np.isfinite(p[1:]))  # none before the first solve
+    rng = np.random.default_rng(11)
+    noisy = p + rng.normal(0.0, 0.01 * np.sqrt(np.nanmean(p**2)), p.size)
+    csv = tmp_path / "probe.csv"
+    csv.write_text("time,pressure\n" + "\n".join(
+        f"{t:.4f},{'' if np.isnan(v) else f'{v:.8g}'}"
+        for t, v in zip(ds["time"].values, noisy, strict=True)) + "\n")
+    out = tmp_path / "FIT.json"
+    result = CliRunner().invoke(app, ["infer", str(csv), "--out", str(out), "--probe", "0",
+                                      "2", "--quiet"])
+    assert result.exit_code == 0, result.stderr
+    fit = json.loads(out.read_text())
+    assert fit["series"] == "pressure" and fit["probe"] == [0.0, 2.0]
+    assert fit["M"]["value"] == 2 and fit["model"] == "bim"
+    assert abs(fit["kappa_bar_over_C"]["value"] / 0.8 - 1) < 0.02
+    assert fit["rms_residual"] <= 1.1 * fit["noise"]
+    assert any("predicts no pressure" in note for note in fit["notes"])
+    nc = write_trajectory(ds, tmp_path / "run.nc")  # a trajectory has its probes by position
+    assert read_observation(nc, probe=(0.0, 2.0)).pressure[1] == pytest.approx(p[1], rel=1e-12)
+    result = CliRunner().invoke(app, ["infer", str(nc), "--out", str(tmp_path / "g.json"),
+                                      "--probe", "5", "5"])
+    assert result.exit_code == 2 and "no probe at (5.0, 5.0)" in result.stderr
+
+
+def test_cli_refuses_a_pressure_column_without_its_probe(tmp_path: Path):
+    tau, _ = _series()
+    csv = tmp_path / "d.csv"
+    csv.write_text("time,pressure\n" + "\n".join(f"{t},{0.1 + 0.01 * np.sin(t)}"
+                                                 for t in tau) + "\n")
+    result = CliRunner().invoke(app, ["infer", str(csv), "--out", str(tmp_path / "f.json")])
+    assert result.exit_code == 2 and "--probe X Y" in result.stderr
+    assert len(result.stderr.strip().splitlines()) == 1
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["d.csv"]

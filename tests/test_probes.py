@@ -238,3 +238,55 @@ def test_a_suspension_records_the_flow_of_all_its_vesicles_once(tmp_path):
         assert np.abs(later["probe_velocity_y"].values[:, 0]).max() < 1e-10
         assert np.isfinite(later["probe_pressure"].values).all()
         assert np.all(np.abs(later["probe_velocity_x"].values[:, 1] - 3.0) < 0.5)
+
+
+def test_the_level_set_pressure_is_read_to_second_order_between_cell_centres():
+    """Bilinear between the cell centres: exact for a pressure linear in y, second order
+    for a smooth one (the rms error over random points falls fourfold as h halves)."""
+    from mcvesicle.engines.levelset.fluid import FlowState, Grid, pressure_at
+
+    rng = np.random.default_rng(4)
+    x, y = rng.uniform(0.0, 8.0, 4000), rng.uniform(-3.5, 3.5, 4000)
+    errors = []
+    for cells in (32, 64, 128):
+        grid = Grid(cells, cells, 8.0)
+        xc, yc = grid.centres
+        zero = np.zeros_like(xc)
+        linear = FlowState(zero, np.zeros((cells + 1, cells)), 0.3 - 0.7 * yc)
+        assert np.max(np.abs(pressure_at(grid, linear, x, y) - (0.3 - 0.7 * y))) < 1e-13
+        smooth = FlowState(zero, np.zeros((cells + 1, cells)),
+                           np.cos(2 * np.pi * xc / 8.0) * np.sin(yc))
+        errors.append(np.sqrt(np.mean((pressure_at(grid, smooth, x, y)
+                                       - np.cos(2 * np.pi * x / 8.0) * np.sin(y)) ** 2)))
+    order = np.log2(np.array(errors[:-1]) / np.array(errors[1:]))
+    assert np.all(np.abs(order - 2.0) < 0.1), order
+
+
+def test_the_level_set_records_its_probes_where_the_fluid_is():
+    """NaN at t = 0 and inside the membrane; far from it the shear flow (u = y) with the
+    vesicle's disturbance, which decays: smaller at 3.5 than at 2 radii."""
+    config = parse_config({
+        "engine": "levelset", "physics": {"reduced_area": 0.9, "capillary": 1.0},
+        "numerics": {"dt": 0.02, "t_end": 0.2}, "output": {"save_every": 5},
+        "levelset": {"cells": 32},
+        "probes": {"points": [[0.0, 0.0], [0.0, 2.0], [0.0, 3.5]]}})
+    ds = run(config)
+    assert ds.attrs["status"] == "complete"
+    p, u = ds["probe_pressure"].values, ds["probe_velocity_x"].values
+    assert np.all(np.isnan(p[0])) and np.all(np.isnan(p[:, 0]))
+    assert np.all(np.isfinite(p[1:, 1:])) and np.all(np.isfinite(u[1:, 1:]))
+    disturbance = np.abs(u[-1, 1:] - np.array([2.0, 3.5]))
+    assert disturbance[1] < disturbance[0] < 0.2
+
+
+@pytest.mark.parametrize(("change", "message"), [
+    ({"engine": "theory"}, "the theory has no flow field"),
+    ({"engine": "levelset", "probes": {"points": [[0.0, 4.5]]}}, "probes.points.0"),
+])
+def test_probes_are_refused_where_no_flow_is_computed(change, message):
+    from mcvesicle.config import ConfigError
+
+    base = {"physics": {"reduced_area": 0.9, "capillary": 1.0},
+            "probes": {"points": [[0.0, 2.0]]}}
+    with pytest.raises(ConfigError, match=message):
+        parse_config({**base, **change})

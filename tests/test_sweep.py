@@ -648,3 +648,42 @@ points = 16
          cluster.scheduler_address], capture_output=True, text=True, timeout=60)
     assert done.returncode == 1
     assert "1 complete, 1 failed" in done.stderr and "failed: ValueError" in done.stderr
+
+
+@pytest.mark.parametrize(("name", "reduced_area", "builder"), [
+    ("tumbling_thresholds_ra099", 0.99, "threshold"),
+    ("tumbling_thresholds_ra09", 0.9, "threshold"),
+    ("tumbling_thresholds_ra08", 0.8, "threshold"),
+    ("trembling_map", 0.9, "trembling"),
+])
+def test_the_study_sweep_files_run_what_the_studies_run(name, reduced_area, builder):
+    """Every point of a study's sweep file is one of the study's runs, and every run of the
+    study is a point (docs/studies.md: the sweep files reproduce its tables)."""
+    from mcvesicle.paper.studies import (
+        THRESHOLD_SCAN,
+        TREMBLING_RATIOS,
+        TREMBLING_SCAN,
+        family_config,
+    )
+    from mcvesicle.parameters import eps_from_reduced_area
+
+    spec = load_sweep(Path(__file__).parents[1] / "examples" / "sweeps" / f"{name}.toml")
+    eps = float(eps_from_reduced_area(reduced_area))
+    if builder == "threshold":
+        keys = [(lam, m, k) for lam in (1.0, 3.0) for m in (2, 3, 4, 5, 6, 8)
+                for k in THRESHOLD_SCAN if eps * k < 0.95]
+    else:
+        keys = [(lam, m, k) for m in (2, 3, 4) for lam in TREMBLING_RATIOS
+                for k in TREMBLING_SCAN if eps * k < 0.95]
+    study = sorted(run_id(family_config(eps, lam, m, k)) for lam, m, k in keys)
+    assert sorted(run_id(config) for _, config in spec.points()) == study
+    assert spec.discard == 0.3  # the studies classify over the last 70 %
+
+
+def test_the_fig6_sweep_file_runs_the_benchmarks_runs():
+    from mcvesicle.paper.studies import FIG6_SCAN, fig6_config
+
+    spec = load_sweep(Path(__file__).parents[1] / "examples" / "sweeps" / "fig6_mode4.toml")
+    study = sorted(run_id(fig6_config(c, k)) for c in (0.1, 0.3, 1.0, 1.5, 2.0, 2.4)
+                   for k in FIG6_SCAN)
+    assert sorted(run_id(config) for _, config in spec.points()) == study

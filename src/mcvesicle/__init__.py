@@ -19,8 +19,8 @@ The entry points a script needs (docs/api.md):
 - trajectories: :func:`read_trajectory`, :func:`write_trajectory` (NetCDF);
 - classify: :func:`classify` (swinging, tumbling, trembling, tank-treading);
 - sweep: :func:`load_sweep`, :func:`run_sweep` (a parameter grid on Dask);
-- infer: :func:`read_observation`, :func:`infer` (membrane heterogeneity from an angle
-  series).
+- infer: :func:`read_observation`, :func:`infer` (membrane heterogeneity from an angle or
+  pressure series).
 
 The names load on first use, so ``import mcvesicle`` stays cheap.
 """

@@ -326,8 +326,9 @@ def bench(
 
 @app.command()
 def infer(
-    data: Annotated[Path, typer.Argument(metavar="DATA", help="CSV (time, inclination_angle"
-                                         "[, deformation]) or a trajectory (.nc).")],
+    data: Annotated[Path, typer.Argument(metavar="DATA", help="CSV (time, then "
+                                         "inclination_angle or pressure or both[, "
+                                         "deformation]) or a trajectory (.nc).")],
     out: Annotated[Path, typer.Option("--out", "-o", help="Fit to write (.json); the plot "
                                       "goes beside it (.png).")],
     shear_rate: Annotated[float | None, typer.Option(
@@ -351,13 +352,18 @@ def infer(
         "--viscosity", help="Outer viscosity in Pa s.")] = None,
     temperature: Annotated[float, typer.Option("--temperature", help="For k_B T, in K.")
                            ] = 296.0,
+    probe: Annotated[tuple[float, float] | None, typer.Option(
+        "--probe", metavar="X Y", help="Where the pressure was measured, from the vesicle's "
+        "centre in units of a (x along the flow); needed with a pressure series.")] = None,
     bim_points: Annotated[int, typer.Option(
         "--bim-points", help="Points of the full simulations (even, >= 16).")] = 32,
-    bim_dt: Annotated[float, typer.Option("--bim-dt", help="Their time step (strain).")
-                      ] = 0.01,
+    bim_dt: Annotated[float | None, typer.Option(
+        "--bim-dt", help="Their time step (strain; default 0.01, 0.0025 with a pressure "
+        "series).")] = None,
     quiet: Quiet = False,
 ) -> None:
-    """Infer the membrane's material variation from an inclination-angle series."""
+    """Infer the membrane's material variation from an inclination-angle or pressure
+    series."""
     import io
     import json
 
@@ -381,16 +387,18 @@ def infer(
             _fail(f"{name}: must be > 0, got {value}")
     if bim_points < 16 or bim_points % 2:
         _fail(f"--bim-points: must be even and >= 16, got {bim_points}")
-    if not 0 < bim_dt <= 0.1:
+    if bim_dt is not None and not 0 < bim_dt <= 0.1:
         _fail(f"--bim-dt: must lie in (0, 0.1], got {bim_dt}")
     physical = (radius, viscosity, shear_rate)
     if (radius is not None or viscosity is not None) and None in physical:
         _fail("give --radius, --viscosity and --shear-rate together for the bending "
               "contrast in physical units")
     with _user_errors():
-        obs = read_observation(data, shear_rate, unit)  # type: ignore[arg-type]
+        obs = read_observation(data, shear_rate, unit, probe)  # type: ignore[arg-type]
+        default = Options().resolution_for(obs)  # the step depends on the series
+        resolution = BimResolution(bim_points, bim_dt if bim_dt is not None else default.dt)
         options = Options(viscosity_ratio=viscosity_ratio, model=model,  # type: ignore[arg-type]
-                          c=c, h0=h0, resolution=BimResolution(bim_points, bim_dt))
+                          c=c, h0=h0, resolution=resolution)
         start = time.perf_counter()
 
         def say(message: str) -> None:
@@ -400,9 +408,10 @@ def infer(
         fit = run_inference(obs, options, progress=say)
     result = fit.to_json(radius, viscosity, shear_rate, temperature)
     k, m = fit.kappa_bar_over_c, int(fit.mode.value)
+    unit_name = "rad" if fit.series == "inclination_angle" else "mu shear_rate"
     fig = plot_fit(fit.tau, fit.data, fit.fitted, title=f"{data.name}: {fit.model} fit",
                    summary=f"M = {m}, kappa_bar/C = {k.value:.3g}, {fit.regime}, "
-                           f"rms {fit.rms:.3g} rad")
+                           f"rms {fit.rms:.3g} {unit_name}", series=fit.series)
     png = io.BytesIO()
     fig.savefig(png, format="png")
     write_bytes_atomically(png.getvalue(), out.with_suffix(".png"))

@@ -290,11 +290,13 @@ class Contact(BaseModel):
 
 
 class Probes(BaseModel):
-    """Fixed points where the flow is recorded at every saved frame (``[probes]``,
-    boundary-integral engine): the fluid's velocity and pressure there
-    (:mod:`mcvesicle.probes`), in ``probe_velocity_x``, ``probe_velocity_y`` and
-    ``probe_pressure`` (time, probe); NaN while a membrane covers a point or passes nearer
-    than 6 h / 2^14 to it, and at t = 0."""
+    """Fixed points where the flow is recorded at every saved frame (``[probes]``): the
+    fluid's velocity and pressure there, in ``probe_velocity_x``, ``probe_velocity_y`` and
+    ``probe_pressure`` (time, probe); NaN at t = 0 and while a membrane covers a point or
+    passes too near it. The boundary-integral engine evaluates its layer potentials
+    (:mod:`mcvesicle.probes`; too near: within 6 h / 2^14), the pressure zero far away;
+    the level-set engine interpolates its grid (too near: within 3 cells; points from the
+    box's centre, the pressure's constant fixed by its zero mean over the box)."""
 
     model_config = _STRICT
     points: tuple[tuple[Float, Float], ...] = Field(min_length=1)  # [x, y] in units of a
@@ -609,9 +611,15 @@ class Config(BaseModel):
 
     @model_validator(mode="after")
     def _engine_specific(self) -> Config:
-        if self.probes is not None and self.engine != "bim":
-            raise ValueError("probes: the boundary-integral engine records the flow at probes; "
-                             "set engine = 'bim'")
+        if self.probes is not None and self.engine == "theory":
+            raise ValueError("probes: the theory has no flow field; set engine = 'bim' or "
+                             "'levelset'")
+        if self.probes is not None and self.engine == "levelset":
+            height = self.levelset.box[1]
+            for i, (_, y) in enumerate(self.probes.points):
+                if not abs(y) < height / 2:
+                    raise ValueError(f"probes.points.{i}: y must lie inside the box, "
+                                     f"|y| < {height / 2:g} (levelset.box)")
         if self.probes is not None and self.walls is not None:
             raise ValueError("probes: not with [walls] (the walls' flow at the probes is not "
                              "evaluated)")

@@ -318,6 +318,20 @@ def membrane_trajectory(config: Config, time: Sequence[float], positions: Sequen
     )
 
 
+def add_probes(ds: xr.Dataset, points: NDArray[np.float64], values: NDArray[np.float64],
+               missing: str = "inside a membrane or too near one, and at t = 0") -> None:
+    """The flow at the probes (``[probes]``), values (time, probe, 3): u_x, u_y, p;
+    ``missing`` says where a value is NaN."""
+    ds["probe_x"] = ("probe", points[:, 0], {"long_name": "x of each probe", "units": "a"})
+    ds["probe_y"] = ("probe", points[:, 1], {"long_name": "y of each probe", "units": "a"})
+    for c, name, long_name, units in ((0, "probe_velocity_x", "x velocity", "a shear_rate"),
+                                      (1, "probe_velocity_y", "y velocity", "a shear_rate"),
+                                      (2, "probe_pressure", "pressure", "mu shear_rate")):
+        ds[name] = (("time", "probe"), values[:, :, c], {
+            "long_name": f"{long_name} of the fluid at each probe (NaN {missing})",
+            "units": units})
+
+
 #: Variables of a suspension's members that every member shares (the run's, not a vesicle's).
 SHARED_VARIABLES: tuple[str, ...] = ("time_step", "steps", "rejected_steps", "points",
                                      "wall_torque", "relative_viscosity",

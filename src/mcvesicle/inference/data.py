@@ -1,11 +1,15 @@
-"""Observed inclination-angle series: reading, unit conversion and sanity checks.
+"""Observed series of a vesicle: reading, unit conversion and sanity checks.
 
-An observation is the time series of a vesicle's inclination angle (radians, the angle of
-its long axis from the flow direction), optionally with its Taylor deformation D, in
-strain time tau = shear_rate * t. It comes from a CSV file (columns ``time``,
-``inclination_angle`` and optionally ``deformation``) or from a trajectory file of this
-package. Every check that fails raises :class:`DataError` with one line that names the
-problem, so that bad data never turns into a silent bad fit.
+An observation is, in strain time tau = shear_rate * t, the time series of a vesicle's
+inclination angle (radians, the angle of its long axis from the flow direction), of the
+fluid's pressure at a fixed probe (units of mu_out shear_rate, the pressure far away being
+zero; the probe's position from the vesicle's centre in units of a), or of both, optionally
+with its Taylor deformation D. It comes from a CSV file (columns ``time`` and
+``inclination_angle`` or ``pressure`` or both, optionally ``deformation``) or from a
+trajectory file of this package (its angle and D, and the pressure at a probe of its
+``[probes]`` when one is asked for). Every check that fails raises :class:`DataError` with
+one line that names the problem, so that bad data never turns into a silent bad fit. Only
+the pressure may miss samples (empty CSV cells, NaN): they are left out of the fit.
 """
 
 from __future__ import annotations
@@ -35,26 +39,38 @@ class DataError(McvesicleError, ValueError):
 
 @dataclass(frozen=True)
 class Observation:
-    """tau (strain units, from 0 at the first sample), the unwrapped angle, and D if measured."""
+    """tau (strain units, from 0 at the first sample) and what was measured: the unwrapped
+    angle, D, the pressure at ``probe``."""
 
     tau: Array
-    angle: Array
+    angle: Array | None
     deformation: Array | None = None
     source: str = ""
+    pressure: Array | None = None  # NaN where a sample is missing
+    probe: tuple[float, float] | None = None
 
 
 def observation(
     time: Array,
-    angle: Array,
+    angle: Array | None,
     deformation: Array | None = None,
     *,
+    pressure: Array | None = None,
+    probe: tuple[float, float] | None = None,
     shear_rate: float | None = None,
     time_unit: Literal["seconds", "strain"] = "strain",
     source: str = "data",
 ) -> Observation:
-    """Check and convert a series; time in seconds needs ``shear_rate`` (1/s)."""
+    """Check and convert a series; time in seconds needs ``shear_rate`` (1/s), a pressure
+    series its ``probe``."""
     time = np.asarray(time, dtype=float)
-    angle = np.asarray(angle, dtype=float)
+    if angle is None and pressure is None:
+        raise DataError(f"{source}: no inclination_angle and no pressure: nothing to fit")
+    if pressure is not None and probe is None:
+        raise DataError(f"{source}: a pressure series needs --probe X Y, the probe's position "
+                        "from the vesicle's centre (units of a)")
+    if probe is not None and not all(np.isfinite(probe)):
+        raise DataError(f"--probe: finite coordinates, got {probe}")
     if time_unit == "seconds":
         if shear_rate is None or not np.isfinite(shear_rate) or shear_rate <= 0:
             raise DataError(f"{source}: time in seconds needs --shear-rate > 0 (1/s)")
@@ -67,6 +83,11 @@ def observation(
         if bad.size:
             raise DataError(f"{source}: column '{name}' has {bad.size} missing or non-finite "
                             f"values (first at row {bad[0] + 1})")
+    if pressure is not None:  # a probe may miss samples (a run's first frame has none)
+        known = int(np.count_nonzero(np.isfinite(np.asarray(pressure, dtype=float))))
+        if known < MIN_SAMPLES:
+            raise DataError(f"{source}: column 'pressure' has {known} values; at least "
+                            f"{MIN_SAMPLES} are needed")
     if time.size < MIN_SAMPLES:
         raise DataError(f"{source}: {time.size} samples; at least {MIN_SAMPLES} are needed")
     steps = np.diff(time)
@@ -81,14 +102,20 @@ def observation(
                         f"2 pi = {MIN_SPAN:.4f} (one period of the material) is needed"
                         + ("" if time_unit == "seconds" else
                            " (is the time in seconds? then give --shear-rate)"))
-    _check_radians(angle, source)
-    unwrapped = unwrap_inclination(angle)
+    unwrapped = None
+    if angle is not None:
+        angle = np.asarray(angle, dtype=float)
+        _check_radians(angle, source)
+        unwrapped = unwrap_inclination(angle)
     d = None
     if deformation is not None:
         d = np.asarray(deformation, dtype=float)
         if np.any(d < 0) or np.any(d >= 1):
             raise DataError(f"{source}: deformation must lie in [0, 1) (Taylor's D)")
-    return Observation(time - time[0], unwrapped, d, source)
+    p = None if pressure is None else np.asarray(pressure, dtype=float)
+    return Observation(time - time[0], unwrapped, d, source, p,
+                       None if probe is None or p is None else (float(probe[0]),
+                                                                float(probe[1])))
 
 
 def _check_radians(angle: Array, source: str) -> None:
@@ -111,8 +138,10 @@ def _check_radians(angle: Array, source: str) -> None:
 
 
 def read_observation(path: Path, shear_rate: float | None = None,
-                     time_unit: Literal["seconds", "strain"] = "strain") -> Observation:
-    """A CSV file (see the module docstring) or a trajectory (.nc, strain time)."""
+                     time_unit: Literal["seconds", "strain"] = "strain",
+                     probe: tuple[float, float] | None = None) -> Observation:
+    """A CSV file (see the module docstring) or a trajectory (.nc, strain time; with
+    ``probe``, the pressure at that probe of the run's)."""
     if not path.is_file():
         raise DataError(f"data file not found: {path}")
     if path.suffix == ".nc":
@@ -122,23 +151,34 @@ def read_observation(path: Path, shear_rate: float | None = None,
             ds = read_trajectory(path)
         except TrajectoryError as err:
             raise DataError(str(err)) from None
+        if probe is None:
+            return observation(ds["time"].values, ds["inclination_angle"].values,
+                               ds["deformation"].values, source=str(path))
+        points = (np.column_stack([ds["probe_x"].values, ds["probe_y"].values])
+                  if "probe_pressure" in ds else np.zeros((0, 2)))
+        near = np.flatnonzero(np.hypot(*(points - np.asarray(probe)).T) < 1e-9)
+        if not near.size:
+            raise DataError(f"{path}: no probe at {probe}; the run's probes: "
+                            f"{[tuple(map(float, q)) for q in points] or 'none'}")
         return observation(ds["time"].values, ds["inclination_angle"].values,
-                           ds["deformation"].values, source=str(path))
+                           ds["deformation"].values,
+                           pressure=ds["probe_pressure"].values[:, near[0]], probe=probe,
+                           source=str(path))
     columns = _read_columns(path)
-    return observation(columns["time"], columns["inclination_angle"],
-                       columns.get("deformation"), shear_rate=shear_rate,
-                       time_unit=time_unit, source=str(path))
+    return observation(columns["time"], columns.get("inclination_angle"),
+                       columns.get("deformation"), pressure=columns.get("pressure"),
+                       probe=probe, shear_rate=shear_rate, time_unit=time_unit,
+                       source=str(path))
 
 
 def _read_columns(path: Path) -> dict[str, Array]:
     with open(path, newline="") as fh:
         reader = csv.DictReader(fh)
         fields = [f.strip() for f in reader.fieldnames or []]
-        missing = [c for c in ("time", "inclination_angle") if c not in fields]
-        if missing:
-            raise DataError(f"{path}: missing column(s) {', '.join(missing)} (found: "
-                            f"{', '.join(fields) or 'none'}); need time, inclination_angle "
-                            "and optionally deformation")
+        if "time" not in fields or not {"inclination_angle", "pressure"} & set(fields):
+            raise DataError(f"{path}: need a time column and inclination_angle or pressure "
+                            f"(or both), optionally deformation; found: "
+                            f"{', '.join(fields) or 'none'}")
         columns: dict[str, list[float]] = {f: [] for f in fields}
         for row_number, row in enumerate(reader, start=2):
             for key, value in row.items():

@@ -1,11 +1,17 @@
-"""Infer the membrane's material variation from an inclination-angle series.
+"""Infer the membrane's material variation from an inclination-angle series, a pressure
+series at a probe, or both.
 
 The unknowns are the paper's k = kappa_bar/C, the mode M of the variation, its phase, the
 reduced area (equivalently eps, with Q = 3) and the viscosity ratio lambda, plus the initial
-inclination as a nuisance parameter. The misfit is the angle difference taken modulo pi
-(the long axis has no direction), in radians:
+inclination as a nuisance parameter. The misfit of the angle is its difference taken modulo
+pi (the long axis has no direction), in radians:
 
-    r_i = ((phi_model(tau_i) - phi_i + pi/2) mod pi) - pi/2,    minimise sum r_i^2.
+    r_i = ((phi_model(tau_i) - phi_i + pi/2) mod pi) - pi/2,    minimise sum r_i^2;
+
+that of the pressure (units of mu_out shear_rate) and of D their plain differences, each
+series weighted by its noise when several are fitted together. The series that decides
+whether a model explains the data (``Fit.series``) is the angle when there is one, else the
+pressure.
 
 Stages (``model = "auto"``):
 
@@ -15,12 +21,15 @@ Stages (``model = "auto"``):
    a given lambda fixes the other. A grid of starts, then Levenberg-Marquardt-type least
    squares (scipy, trust region) from the best few. A solution at the end of a range, or
    whose mu gives no reduced area, is no solution: stage 2 starts without it.
-2. **Full simulations** where the theory cannot explain the data: if it has no solution or
-   its residual exceeds the noise of the data (estimated from second differences) by more
-   than 10 %, candidate modes are fitted with the boundary-integral engine
+2. **Full simulations** where the theory cannot explain the data (and for a pressure series
+   alone, which the theory does not predict): if it has no solution or its residual
+   exceeds the noise of the data (estimated from second differences) by more than 10 %,
+   candidate modes are fitted with the boundary-integral engine
    (:func:`.models.bim_series`): M = 2 from the theory's solution, then the modes whose
    passage frequency M/(4 pi) carries the most power in the series, from a grid of
-   starts, until one explains the data (EXPLAINED: within 10 % of the noise). Each fit has the
+   starts, until one explains the data (EXPLAINED: within 10 % of the noise). A pressure
+   series is simulated with PRESSURE_DT (its tension-borne signal has a time-step error
+   of several noise levels at the angle's step, docs/inference.md). Each fit has the
    reduced area among its unknowns (from D's, else the theory's, else
    NOMINAL_REDUCED_AREA), and lambda when D is measured and lambda not given; without D,
    lambda is the given one or assumed to be 1. The finite-difference Jacobian is one
@@ -72,6 +81,14 @@ K_LARGEST = 60.0
 EXPLAINED = 1.1
 #: A second mode within this factor of the best one's residual is refined too.
 RIVAL = 1.5
+#: The most residual evaluations (each one batched ensemble run) a mode's fit takes.
+MAX_EVALS = 30
+#: The full simulations' step for a pressure series (docs/inference.md, "Method").
+PRESSURE_DT = 0.0025
+#: The factors on 1 - R_A the grid of starts spans for a pressure series alone.
+PRESSURE_SPREAD = (0.5, 1.0, 3.0, 10.0)
+#: Where the full simulations start the initial inclination without an angle series.
+NOMINAL_INCLINATION = math.pi / 4
 
 
 @dataclass(frozen=True)
@@ -81,16 +98,23 @@ class Options:
     ``viscosity_ratio``: lambda if known. ``model``: ``auto`` (theory, then full
     simulations if needed), ``theory`` or ``bim``. ``c``: the paper's C = Ca/eps used by the
     full simulations (the theory depends on kappa_bar/C only). ``modes``: the candidate
-    modes of the full simulations. ``h0``: the mean spontaneous curvature (for the
-    spontaneous-curvature twin of the result).
+    modes of the full simulations. ``resolution``: theirs (None: N 32 and a step of 0.01,
+    PRESSURE_DT when a pressure series is fitted). ``h0``: the mean spontaneous curvature
+    (for the spontaneous-curvature twin of the result).
     """
 
     viscosity_ratio: float | None = None
     model: Literal["auto", "theory", "bim"] = "auto"
     c: float = 1.0
     modes: tuple[int, ...] = (1, 2, 3, 4, 5, 6)
-    resolution: BimResolution = field(default_factory=BimResolution)
+    resolution: BimResolution | None = None
     h0: float = 0.0
+
+    def resolution_for(self, obs: Observation) -> BimResolution:
+        """The full simulations' resolution for these data."""
+        if self.resolution is not None:
+            return self.resolution
+        return BimResolution(dt=PRESSURE_DT) if obs.pressure is not None else BimResolution()
 
     def __post_init__(self) -> None:
         if self.viscosity_ratio is not None and not self.viscosity_ratio > 0:
@@ -126,14 +150,16 @@ class Fit:
     inclination: Estimate
     regime: str
     model: str
-    rms: float
-    noise: float
+    rms: float  # of the residual of ``series``
+    noise: float  # of ``series``
     tau: Array
-    data: Array
-    fitted: Array
+    data: Array  # the observed ``series``
+    fitted: Array  # the model's, on the data's branch for an angle
     candidates: dict[int, float] = field(default_factory=dict)
     notes: list[str] = field(default_factory=list)
     h0: float = 0.0  # mean spontaneous curvature, for the spontaneous-curvature twin
+    series: Literal["inclination_angle", "pressure"] = "inclination_angle"
+    probe: tuple[float, float] | None = None
 
     @property
     def eps(self) -> Estimate:
@@ -168,6 +194,8 @@ class Fit:
             "initial_inclination": self.inclination.as_dict(),
             "regime": self.regime,
             "model": self.model,
+            "series": self.series,
+            **({"probe": list(self.probe)} if self.probe is not None else {}),
             "rms_residual": self.rms,
             "noise": self.noise,
             "residual_by_mode": {str(m): r for m, r in sorted(self.candidates.items())},
@@ -189,9 +217,18 @@ def wrap(r: Array) -> Array:
     return (r + np.pi / 2) % np.pi - np.pi / 2
 
 
+def primary(obs: Observation) -> tuple[Literal["inclination_angle", "pressure"], Array]:
+    """The series that decides whether a model explains the data, and its name: the angle
+    if observed, else the pressure."""
+    if obs.angle is not None:
+        return "inclination_angle", obs.angle
+    assert obs.pressure is not None  # an Observation has one or the other
+    return "pressure", obs.pressure
+
+
 def noise_level(obs: Observation) -> float:
-    """The angle noise of the observation (:func:`_noise`)."""
-    return _noise(obs.angle)
+    """The noise of the observation's :func:`primary` series (:func:`_noise`)."""
+    return _noise(primary(obs)[1])
 
 
 def _noise(series: Array) -> float:
@@ -201,13 +238,17 @@ def _noise(series: Array) -> float:
     on a densely sampled smooth motion the signal adds little.
     """
     d2 = series[2:] - 2 * series[1:-1] + series[:-2]
+    d2 = d2[np.isfinite(d2)]  # a missing sample (NaN) leaves out the differences it is in
     return float(1.4826 * np.median(np.abs(d2 - np.median(d2))) / math.sqrt(6.0))
 
 
 def dominant_modes(obs: Observation, count: int = 2) -> list[int]:
-    """Modes whose passage frequency M/(4 pi) carries the most power in the detrended angle."""
-    grid = np.linspace(0.0, obs.tau[-1], 1024)
-    phi = np.interp(grid, obs.tau, obs.angle)
+    """Modes whose passage frequency M/(4 pi) carries the most power in the detrended
+    :func:`primary` series."""
+    values = primary(obs)[1]
+    known = np.isfinite(values)
+    grid = np.linspace(obs.tau[known][0], obs.tau[known][-1], 1024)
+    phi = np.interp(grid, obs.tau[known], values[known])
     phi -= np.polyval(np.polyfit(grid, phi, 1), grid)
     power = np.abs(np.fft.rfft(phi * np.hanning(grid.size))) ** 2
     freq = np.fft.rfftfreq(grid.size, d=grid[1] - grid[0])
@@ -285,6 +326,9 @@ class _Theory:
 def fit_theory(obs: Observation, viscosity_ratio: float | None) -> _Theory:
     """Stage 1: the M = 2 angle equation; see the module docstring for what is identified."""
     tau, data = obs.tau, obs.angle
+    if data is None:
+        raise DataError(f"{obs.source}: the theory fits an inclination_angle series; these "
+                        "data have none (use --model auto or bim)")
     notes: list[str] = []
     delta_obs = delta_err = None
     if obs.deformation is not None:
@@ -374,6 +418,33 @@ def _reduced_area_of_delta(delta: float, err: float | None) -> Estimate:
     return Estimate(ra, None if err is None else 3 * delta * err)
 
 
+#: The reduced areas :func:`reduced_area_from_pressure` tries, from nearly circular on.
+PRESSURE_REDUCED_AREAS = tuple(1.0 - np.geomspace(1e-4, 0.3, 12))
+
+
+def reduced_area_from_pressure(obs: Observation, options: Options) -> float:
+    """The reduced area whose uniform membrane has the data's mean pressure at the probe
+    after the first strain unit (interpolated in log(1 - R_A) between the runs of
+    PRESSURE_REDUCED_AREAS at the angle's step): where the full simulations start it
+    when neither the angle nor D gives one. The material varies the pressure about about
+    that level; NOMINAL_REDUCED_AREA where no uniform membrane matches."""
+    assert obs.pressure is not None
+    late = (obs.tau >= 1.0) & np.isfinite(obs.pressure)
+    points = options.resolution_for(obs).points
+    vesicles = [PaperParameters(0.0, ra, options.viscosity_ratio or 1.0, 0.0,
+                                NOMINAL_INCLINATION, 2, options.c)
+                for ra in PRESSURE_REDUCED_AREAS]
+    pressure = bim_series(obs.tau, vesicles, BimResolution(points), obs.probe)[2]
+    level = np.nanmean(pressure[:, late], axis=1)
+    target = float(np.mean(obs.pressure[late]))
+    x = np.log(1.0 - np.array(PRESSURE_REDUCED_AREAS))
+    for i in range(len(x) - 1):  # the first crossing from the nearly circular end
+        a, b = level[i] - target, level[i + 1] - target
+        if np.isfinite(a) and np.isfinite(b) and a * b <= 0 and a != b:
+            return float(1.0 - np.exp(x[i] + (x[i + 1] - x[i]) * a / (a - b)))
+    return NOMINAL_REDUCED_AREA
+
+
 @dataclass(frozen=True)
 class _Bim:
     mode: int
@@ -382,27 +453,33 @@ class _Bim:
     phi0: Estimate
     viscosity_ratio: Estimate
     reduced_area: Estimate
-    rms: float  # of the angle residual (rad)
-    fitted: Array
+    rms: float  # of the residual of the primary series
+    fitted: Array  # the model's primary series (the angle on the data's branch)
+    angle: Array  # the model's angle
 
 
 def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: float | None,
             lam_guess: float, start: tuple[float, float, float] | None, options: Options
             ) -> _Bim:
     """Stage 2 for one mode: k, phase, the initial angle and the reduced area (from
-    ``reduced_area``) by simulation, with lambda if unknown, fitting angle and D together
-    when D is measured.
+    ``reduced_area``) by simulation, with lambda if unknown, fitting every measured series
+    (angle, D, pressure) together.
 
-    Parameters: x = (k, phase, phi0[, log lambda], log(1 - R_A)). Residuals: the angle
-    residual over its noise and, with D, (D_model - D) over the noise of D.
+    Parameters: x = (k, phase, phi0[, log lambda], log(1 - R_A)). Residuals: each series'
+    difference (the angle's modulo pi) over its noise.
     """
     tau, data = obs.tau, obs.angle
+    resolution = options.resolution_for(obs)
     fit_lambda = viscosity_ratio is None
-    sigma_angle = max(noise_level(obs), 1e-4)
-    # D's weight: its noise, but no finer than 1 % of D (the model's own error; noise-free
-    # data would otherwise let D outweigh the angle entirely).
+    # each series' weight: its noise, but no finer than 1 % of D's mean or 0.1 % of the
+    # pressure's spread (the model's own error; noise-free data would otherwise let one
+    # series outweigh the others entirely)
+    sigma_angle = max(_noise(data), 1e-4) if data is not None else 1.0
     sigma_d = (max(_noise(obs.deformation), 0.01 * float(np.mean(obs.deformation)), 1e-6)
                if obs.deformation is not None else 1.0)
+    sigma_p = (max(_noise(obs.pressure), 1e-3 * float(np.nanstd(obs.pressure)), 1e-12)
+               if obs.pressure is not None else 1.0)
+    missing = np.isnan(obs.pressure) if obs.pressure is not None else np.zeros(tau.size, bool)
 
     def unpack(row: Array) -> PaperParameters:
         i = 3
@@ -412,43 +489,58 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
                                viscosity_ratio=lam, phase=float(row[1]),
                                inclination=float(row[2]), mode=mode, c=options.c)
 
-    def simulate(x: Array) -> tuple[Array, Array]:
+    def simulate(x: Array, resolution: BimResolution = resolution
+                 ) -> tuple[Array, Array, Array]:
         vesicles: list[PaperParameters | None] = []
         for row in x:
             vesicle = unpack(row)
             try:
-                vesicle.config(1.0, options.resolution, 1)
+                vesicle.config(1.0, resolution, 1)
             except McvesicleError:  # e.g. a negative bending stiffness: the worst misfit
                 vesicles.append(None)
             else:
                 vesicles.append(vesicle)
         valid = [v for v in vesicles if v is not None]
-        phi = np.full((len(vesicles), tau.size), np.nan)
-        d = phi.copy()
+        series = np.full((3, len(vesicles), tau.size), np.nan)
         if valid:
-            p_ok, d_ok = bim_series(tau, valid, options.resolution)
             rows = [i for i, v in enumerate(vesicles) if v is not None]
-            phi[rows], d[rows] = p_ok, d_ok
-        return phi, d
+            series[:, rows] = bim_series(tau, valid, resolution, obs.probe)
+        return series[0], series[1], series[2]
 
-    def residuals(x: Array) -> Array:
-        phi, d = simulate(x)
-        res = wrap(phi - data) / sigma_angle
+    def residuals(x: Array, resolution: BimResolution = resolution) -> Array:
+        phi, d, pressure = simulate(x, resolution)
+        parts = []
+        if data is not None:
+            parts.append(wrap(phi - data) / sigma_angle)
         if obs.deformation is not None:
-            res = np.hstack([res, (d - obs.deformation) / sigma_d])
-        return res
+            parts.append((d - obs.deformation) / sigma_d)
+        if obs.pressure is not None:
+            parts.append(np.where(missing, 0.0, (pressure - obs.pressure) / sigma_p))
+        return np.hstack(parts)
 
     lam0 = float(np.clip(lam_guess, 0.05, 20.0))
-    extra = ([math.log(lam0)] if fit_lambda else []) + [math.log(1.0 - reduced_area)]
+    lam_start = [math.log(lam0)] if fit_lambda else []
+    extra = [*lam_start, math.log(1.0 - reduced_area)]
     k_top = 0.9 / (eps_from_reduced_area(reduced_area) * options.c)
+    phi_start = float(data[0]) if data is not None else NOMINAL_INCLINATION
+    # a pressure alone only roughly places the reduced area (reduced_area_from_pressure: a
+    # tumbling vesicle's mean pressure is not its uniform twin's): the grid spans it too
+    spread = PRESSURE_SPREAD if data is None and obs.deformation is None else (1.0,)
     if start is not None:
         starts = np.array([[min(start[0], k_top), start[1], start[2], *extra]])
     else:
-        grid = [[k, ph, data[0], *extra] for k in np.geomspace(0.5, k_top, 7)
+        grid = [[k, ph, phi_start, *lam_start, math.log(min(f * (1.0 - reduced_area), 0.39))]
+                for f in spread for k in np.geomspace(0.5, k_top, 7)
                 for ph in np.linspace(0, 2 * np.pi, 6, endpoint=False)]
         starts = np.array(grid)
-        residual = wrap(simulate(starts)[0] - data)
+        # ranked at the angle's step: enough to tell the basins apart, and 4 x cheaper
+        residual = residuals(starts, BimResolution(resolution.points,
+                                                   max(resolution.dt, BimResolution().dt)))
         ok = np.all(np.isfinite(residual), axis=1)  # failed runs rank last
+        if not np.any(ok) and obs.pressure is not None:
+            raise DataError(f"{obs.source}: no trial vesicle of mode {mode} has a pressure at "
+                            f"the probe {obs.probe} throughout: its membrane covers or nears "
+                            "the probe; give a probe farther from the vesicle")
         misfit = np.where(ok, np.sqrt(np.mean(np.where(ok[:, None], residual, 0.0) ** 2,
                                               axis=1)), np.inf)
         starts = starts[np.argsort(misfit)[:1]]
@@ -463,7 +555,7 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
     upper = [k_max, np.inf, np.inf] + ([math.log(100.0)] if fit_lambda else []) + [
         math.log(0.4)]
     sol = _least_squares(residuals, starts[0], np.array(lower), np.array(upper),
-                         np.full(p, 1e-4), 30)
+                         np.full(p, 1e-4), MAX_EVALS)
     x, cov = sol.x, sol.cov
     best = unpack(x)
     i = 3
@@ -474,44 +566,69 @@ def fit_bim(obs: Observation, mode: int, reduced_area: float, viscosity_ratio: f
         i += 1
     err = _stderr(cov, i)
     ra = Estimate(best.reduced_area, None if err is None else (1 - best.reduced_area) * err)
-    angle_res = sol.residual[: tau.size] * sigma_angle
+    if data is not None:  # the primary series is the angle, the first part of the residual
+        primary_res = sol.residual[: tau.size] * sigma_angle
+        fitted = angle = data + primary_res
+    else:  # the pressure, the last part; the regime needs the model's angle
+        assert obs.pressure is not None
+        primary_res = sol.residual[-tau.size:][~missing] * sigma_p
+        fitted = obs.pressure.copy()
+        fitted[~missing] += primary_res
+        angle = simulate(x[None])[0][0]
     return _Bim(mode, Estimate(float(x[0]), _stderr(cov, 0)),
                 Estimate(float(x[1] % (2 * np.pi)), _stderr(cov, 1)),
                 Estimate(float(x[2]), _stderr(cov, 2)), lam, ra,
-                float(np.sqrt(np.mean(angle_res**2))), data + angle_res)
+                float(np.sqrt(np.mean(primary_res**2))), fitted, angle)
 
 
 def infer(obs: Observation, options: Options = Options(),
           progress: Callable[[str], None] | None = None) -> Fit:
     """Fit the data (stages in the module docstring) and classify the fitted motion."""
     say = progress or (lambda message: None)
+    series, observed = primary(obs)
     noise = noise_level(obs)
-    say("theory fit (M = 2)")
-    theory = fit_theory(obs, options.viscosity_ratio)
-    notes = list(theory.notes)
-    usable = theory.failure is None
-    explained = usable and theory.rms <= EXPLAINED * max(noise, 1e-6)
-    fit = Fit(theory.k, Estimate(2, 0.0), theory.reduced_area, theory.viscosity_ratio,
-              theory.psi, theory.phi0, "", "theory", theory.rms, noise, obs.tau, obs.angle,
-              theory.fitted, {2: theory.rms}, notes)
-    if not usable:
+    # what "explained" means: within EXPLAINED of the noise, and of a floor for noise-free data
+    floor = 1e-6 if obs.angle is not None else 1e-4 * float(np.nanstd(observed))
+    target = EXPLAINED * max(noise, floor)
+    theory: _Theory | None = None
+    if obs.angle is not None:
+        say("theory fit (M = 2)")
+        theory = fit_theory(obs, options.viscosity_ratio)
+    elif options.model == "theory":
+        raise DataError(f"{obs.source}: the theory fits an inclination_angle series; these "
+                        "data have none (use --model auto or bim)")
+    notes = list(theory.notes) if theory is not None else [
+        "the theory predicts no pressure: the full simulations fit the pressure series"]
+    usable = theory is not None and theory.failure is None
+    explained = theory is not None and usable and theory.rms <= target
+    if theory is not None and not usable:
         notes.append(f"the M = 2 theory does not fit these data ({theory.failure})")
-    if options.model == "theory" or (options.model == "auto" and explained):
+    if theory is not None and (options.model == "theory"
+                               or (options.model == "auto" and explained)):
+        fit = Fit(theory.k, Estimate(2, 0.0), theory.reduced_area, theory.viscosity_ratio,
+                  theory.psi, theory.phi0, "", "theory", theory.rms, noise, obs.tau, observed,
+                  theory.fitted, {2: theory.rms}, notes)
         if not explained:
             notes.append(f"the theory leaves a residual of {theory.rms:.3g} rad against a noise "
                          f"of {noise:.3g} rad: consider --model bim")
+        model_angle = theory.fitted
     else:
         lam_given = options.viscosity_ratio
         if obs.deformation is not None:
             ra = reduced_area_from_deformation(float(np.mean(obs.deformation)))
         else:  # the simulations fit the reduced area, from the theory's if it has one
-            ra = theory.reduced_area.value if usable else NOMINAL_REDUCED_AREA
+            if theory is not None:
+                ra = theory.reduced_area.value if usable else NOMINAL_REDUCED_AREA
+            else:
+                say("reduced area from the mean pressure")
+                ra = reduced_area_from_pressure(obs, options)
             if lam_given is None:  # as the theory assumed, now for the simulations
                 lam_given = 1.0
-                notes = [note for note in notes if note not in theory.notes]
-                notes.append("the angle alone fixes lambda and the reduced area only together: "
-                             "the full simulations fit the reduced area with lambda assumed to "
-                             "be 1; give --viscosity-ratio or a deformation column")
+                notes = [note for note in notes if theory is None or note not in theory.notes]
+                notes.append(f"the {'angle' if obs.angle is not None else 'pressure'} alone "
+                             "fixes lambda and the reduced area only together: the full "
+                             "simulations fit the reduced area with lambda assumed to be 1; "
+                             "give --viscosity-ratio or a deformation column")
         # Modes in order of plausibility: 2 (from the theory's solution), the dominant
         # passage frequency, then the other candidates; stop once one explains the data.
         order = [m for m in dict.fromkeys([2, *dominant_modes(obs, count=8),
@@ -521,22 +638,23 @@ def infer(obs: Observation, options: Options = Options(),
             say(f"boundary-integral fit, M = {m}")
             # The theory's solution starts M = 2; for other modes it means nothing.
             start = ((theory.k.value, theory.psi.value, theory.phi0.value)
-                     if m == 2 and usable else None)
-            lam0 = theory.viscosity_ratio.value if m == 2 and usable else 1.0
+                     if m == 2 and theory is not None and usable else None)
+            lam0 = (theory.viscosity_ratio.value if m == 2 and theory is not None and usable
+                    else 1.0)
             results.append(fit_bim(obs, m, ra, lam_given, lam0, start, options))
-            if min(r.rms for r in results) <= EXPLAINED * max(noise, 1e-6):
+            if min(r.rms for r in results) <= target:
                 break
         results.sort(key=lambda r: r.rms)
-        if results[0].rms > EXPLAINED * max(noise, 1e-6):
+        if results[0].rms > target:
             # No mode explains the data: refine the simulations once (half the step, 1.5
             # times the points) for the best mode and a close second, each from its coarse
             # solution (the coarse model's own error can rank them the wrong way round)
-            coarse = options.resolution
-            fine = replace(options, resolution=BimResolution(
-                2 * round(0.75 * coarse.points), 0.5 * coarse.dt))
+            coarse = options.resolution_for(obs)
+            finer = BimResolution(2 * round(0.75 * coarse.points), 0.5 * coarse.dt)
+            fine = replace(options, resolution=finer)
             for r in [r for r in results[:2] if r.rms <= RIVAL * results[0].rms]:
-                say(f"boundary-integral fit, M = {r.mode}, finer: N {fine.resolution.points}, "
-                    f"dt {fine.resolution.dt:g}")
+                say(f"boundary-integral fit, M = {r.mode}, finer: N {finer.points}, "
+                    f"dt {finer.dt:g}")
                 refined = fit_bim(obs, r.mode, r.reduced_area.value, lam_given,
                                   r.viscosity_ratio.value, (r.k.value, r.phase.value,
                                                             r.phi0.value), fine)
@@ -544,15 +662,16 @@ def infer(obs: Observation, options: Options = Options(),
                     results = [q for q in results if q is not r] + [refined]
         best = min(results, key=lambda r: r.rms)
         fit = Fit(best.k, Estimate(best.mode, 0.0), best.reduced_area, best.viscosity_ratio,
-                  best.phase, best.phi0, "", "bim", best.rms, noise, obs.tau, obs.angle,
+                  best.phase, best.phi0, "", "bim", best.rms, noise, obs.tau, observed,
                   best.fitted, {r.mode: r.rms for r in results}, notes)
         if fit.mode.value % 2 == 1:
             notes.append("for odd M the phase is determined modulo pi only")
-    fit.h0 = options.h0
+        model_angle = best.angle
+    fit.h0, fit.series, fit.probe = options.h0, series, obs.probe
     notes.append("kappa_bar_over_C is a bending-stiffness variation; the spontaneous-curvature "
                  "variation zeta_bar = -(1 - H0) kappa_bar (zeta_bar_over_C) gives the same "
                  "angle series at leading order (paper section 2.5): these data cannot tell "
                  "the two apart")
-    # The fitted series lies on the data's branch up to multiples of pi: unwrap it.
-    fit.regime = classify(obs.tau, np.unwrap(2 * fit.fitted) / 2).regime
+    # The model's angle lies on the data's branch up to multiples of pi: unwrap it.
+    fit.regime = classify(obs.tau, np.unwrap(2 * model_angle) / 2).regime
     return fit

@@ -99,7 +99,10 @@ class PaperParameters:
     def eps(self) -> float:
         return eps_from_reduced_area(self.reduced_area)
 
-    def config(self, t_end: float, resolution: BimResolution, save_every: int) -> Config:
+    def config(self, t_end: float, resolution: BimResolution, save_every: int,
+               probe: tuple[float, float] | None = None) -> Config:
+        """The boundary-integral run of this vesicle, recording the flow at ``probe`` (from
+        the vesicle's centre) if given."""
         eps = self.eps
         return parse_config({
             "engine": "bim",
@@ -114,12 +117,16 @@ class PaperParameters:
             "numerics": {"points": resolution.points, "dt": resolution.dt, "t_end": t_end,
                          "adaptive": False, "area_tol": 0.05, "length_tol": 0.05},
             "output": {"save_every": save_every},
+            **({"probes": {"points": [list(probe)]}} if probe is not None else {}),
         })
 
 
 def bim_series(tau: Array, vesicles: Sequence[PaperParameters],
-               resolution: BimResolution = BimResolution()) -> tuple[Array, Array]:
-    """(phi, D) at tau, each (K, n), by K boundary-integral runs advanced together.
+               resolution: BimResolution = BimResolution(),
+               probe: tuple[float, float] | None = None) -> tuple[Array, Array, Array]:
+    """(phi, D, p) at tau, each (K, n), by K boundary-integral runs advanced together; p the
+    pressure at ``probe`` (NaN without one; the first frame, which has none, is left out of
+    its interpolant).
 
     NaN rows for a vesicle whose run failed.
     """
@@ -128,16 +135,20 @@ def bim_series(tau: Array, vesicles: Sequence[PaperParameters],
     save_every = 2
     frame = resolution.dt * save_every
     t_end = frame * np.ceil(float(tau[-1]) / frame + 1e-9)
-    configs = [v.config(float(t_end), resolution, save_every) for v in vesicles]
+    configs = [v.config(float(t_end), resolution, save_every, probe) for v in vesicles]
     phi = np.full((len(vesicles), tau.size), np.nan)
-    deformation = phi.copy()
+    deformation, pressure = phi.copy(), phi.copy()
     for i, ds in enumerate(run_ensemble(configs)):
         time, angle, d = (ds[name].values for name in ("time", "inclination_angle",
                                                          "deformation"))
         if ds.attrs["status"] == "complete" and np.all(np.isfinite(angle)):
             phi[i] = CubicSpline(time, angle)(tau)
             deformation[i] = CubicSpline(time, d)(tau)
-    return phi, deformation
+            if probe is not None:
+                p = ds["probe_pressure"].values[1:, 0]
+                if np.all(np.isfinite(p)):  # NaN: the membrane passed over the probe
+                    pressure[i] = CubicSpline(time[1:], p)(tau)
+    return phi, deformation, pressure
 
 
 #: The least reduced area of the family of shapes :func:`reduced_area_from_deformation`

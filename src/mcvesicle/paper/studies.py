@@ -9,6 +9,7 @@ membrane, whose pressure at a fixed point is steady.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -16,7 +17,9 @@ import numpy as np
 import xarray as xr
 from numpy.typing import NDArray
 
-from ..config import parse_config
+from ..config import Config, parse_config
+from ..inference.data import Observation
+from ..inference.fit import Fit, infer
 from ..parameters import eps_from_reduced_area
 from ..regimes import classify
 from ..simulate import run_ensemble
@@ -82,19 +85,24 @@ def pressure_probe(points: int = 64, t_end: float = 16 * np.pi) -> ProbeStudy:
 
 
 def plot_pressure_probe(study: ProbeStudy, path: Path, probe: int = 1) -> Path:
-    """The pressure at one probe for each case, and its difference from the uniform
-    membrane's."""
+    """The pressure at one probe for each case, its difference from the uniform
+    membrane's, and that difference's spectrum at the HARMONICS
+    (:meth:`ProbeStudy.harmonics`)."""
     from ..plots.style import plt
 
-    fig, (top, bottom) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    fig, (top, middle, bottom) = plt.subplots(3, 1, figsize=(7, 8.5))
+    middle.sharex(top)  # the spectrum below has its own axis
     for label, _, _ in PROBE_CASES:
         top.plot(study.tau, study.pressure[label][:, probe], label=label)
         if label != "uniform":
-            bottom.plot(study.tau, study.pressure[label][:, probe]
+            middle.plot(study.tau, study.pressure[label][:, probe]
                         - study.pressure["uniform"][:, probe], label=label)
+            bottom.semilogy(HARMONICS, study.harmonics(label, probe), "o-", label=label)
     top.set_ylabel(f"pressure at (0, {PROBE_DISTANCES[probe]:g})")
-    bottom.set_ylabel("minus the uniform membrane's")
-    bottom.set_xlabel("strain")
+    middle.set_ylabel("minus the uniform membrane's")
+    middle.set_xlabel("strain")
+    bottom.set_xlabel("harmonic h of the frequency 1 / (4 pi)")
+    bottom.set_ylabel("amplitude of the difference")
     top.legend(fontsize=8)
     fig.tight_layout()
     fig.savefig(path, dpi=120)
@@ -121,25 +129,35 @@ def fig6_m4_regimes(cs: tuple[float, ...], amplitudes: tuple[float, ...] = FIG6_
     :func:`mcvesicle.regimes.classify` over the last 70 %. Sets whose stiffness would not
     stay positive (eps C kappa_bar/C >= 1) are left out."""
     keys = [(c, k) for c in cs for k in amplitudes if 0.1 * c * k < 1.0]
+    configs = [fig6_config(c, k, points, dt, t_end, inclination, levelset) for c, k in keys]
+    return {key: _regime(ds) for key, ds in zip(keys, run_ensemble(configs), strict=True)}
+
+
+def fig6_config(c: float, amplitude: float, points: int = 64, dt: float = 0.01,
+                t_end: float = 20.0, inclination: float = float(np.pi / 4),
+                levelset: tuple[int, float] | None = None) -> Config:
+    """One run of :func:`fig6_m4_regimes` (and of examples/sweeps/fig6_mode4.toml)."""
     engine: dict[str, object] = (
         {"engine": "bim", "numerics": {"points": points, "dt": dt, "t_end": t_end,
                                        "adaptive": False}}
         if levelset is None else
         {"engine": "levelset", "numerics": {"dt": dt, "t_end": t_end},
          "levelset": {"cells": levelset[0], "box": [levelset[1], levelset[1]]}})
-    configs = [parse_config({
+    return parse_config({
         **engine,
-        "paper": {"eps": 0.1, "Q": 3.0, "C": c, "lambda": 1.0, "M": 4, "kappa_bar_over_C": k},
+        "paper": {"eps": 0.1, "Q": 3.0, "C": c, "lambda": 1.0, "M": 4,
+                  "kappa_bar_over_C": amplitude},
         "initial": {"kind": "ellipse", "inclination": inclination},
-        "output": {"save_every": max(1, round(0.05 / dt))}}) for c, k in keys]
-    return {key: _regime(ds) for key, ds in zip(keys, run_ensemble(configs), strict=True)}
+        "output": {"save_every": max(1, round(0.05 / dt))}})
 
 
-def _regime(ds: xr.Dataset) -> tuple[str, float, str]:
+def _regime(ds: xr.Dataset, shape: bool = False) -> tuple[str, float, str]:
     """A run's regime over its last 70 % (``failed`` when it stopped too early to tell),
-    half its peak-to-peak swing, and its status."""
+    half its peak-to-peak swing, and its status; with ``shape``, the deformation's
+    oscillation counts too (trembling)."""
     try:
-        verdict = classify(ds["time"].values, ds["inclination_angle"].values, discard=0.3)
+        verdict = classify(ds["time"].values, ds["inclination_angle"].values,
+                           ds["deformation"].values if shape else None, discard=0.3)
     except ValueError:  # too few frames left
         return "failed", float("nan"), str(ds.attrs["status"])
     return verdict.regime, float(verdict.amplitude), str(ds.attrs["status"])
@@ -179,6 +197,25 @@ def bracket(regimes: dict[float, tuple[str, float, str]]) -> Bracket:
                    failed)
 
 
+def family_config(eps: float, ratio: float, mode: int, amplitude: float, engine: str = "bim",
+                  points: int = 64, dt: float = 0.01, t_end: float = 40.0) -> Config:
+    """One vesicle of the paper's family (Q 3, C 1, phase 0) as the threshold scan and the
+    trembling map run it (and their sweep files under examples/sweeps/): by the
+    boundary-integral engine from the ellipse at pi/4 with fixed steps ``dt``, frames every
+    0.05; or (``engine = "theory"``) by the modal model with full advection from its
+    default shape."""
+    numerics: dict[str, object] = (
+        {"points": points, "dt": dt, "t_end": t_end, "adaptive": False}
+        if engine == "bim" else {"dt": 0.05, "t_end": t_end, "advection": "full"})
+    return parse_config({
+        "engine": engine,
+        "paper": {"eps": eps, "Q": 3.0, "C": 1.0, "lambda": ratio, "M": mode,
+                  "kappa_bar_over_C": amplitude},
+        "initial": {"kind": "ellipse" if engine == "bim" else "modes"},
+        "numerics": numerics,
+        "output": {"save_every": max(1, round(0.05 / dt)) if engine == "bim" else 1}})
+
+
 def tumbling_thresholds(modes: tuple[int, ...], reduced_areas: tuple[float, ...],
                         ratios: tuple[float, ...], engine: str = "bim", points: int = 64,
                         dt: float = 0.01, t_end: float = 40.0
@@ -194,19 +231,162 @@ def tumbling_thresholds(modes: tuple[int, ...], reduced_areas: tuple[float, ...]
         scan = [k for k in THRESHOLD_SCAN if eps * k < 0.95]
         for lam in ratios:
             keys = [(m, k) for m in modes for k in scan]
-            numerics: dict[str, object] = (
-                {"points": points, "dt": dt, "t_end": t_end, "adaptive": False}
-                if engine == "bim" else {"dt": 0.05, "t_end": t_end, "advection": "full"})
-            configs = [parse_config({
-                "engine": engine,
-                "paper": {"eps": eps, "Q": 3.0, "C": 1.0, "lambda": lam, "M": m,
-                          "kappa_bar_over_C": k},
-                "initial": {"kind": "ellipse" if engine == "bim" else "modes"},
-                "numerics": numerics,
-                "output": {"save_every": max(1, round(0.05 / dt)) if engine == "bim" else 1}})
-                for m, k in keys]
+            configs = [family_config(eps, lam, m, k, engine, points, dt, t_end)
+                       for m, k in keys]
             runs = run_ensemble(configs)
             for m in modes:
                 out[(m, ra, lam)] = bracket({k: _regime(ds) for (mode, k), ds
                                              in zip(keys, runs, strict=True) if mode == m})
     return out
+
+
+#: The probes the two engines' flows are compared at: across and along the flow.
+ENGINE_PROBES = ((0.0, 2.0), (2.0, 0.0), (0.0, 3.0), (3.0, 0.0))
+#: (cells, box side) of the level-set runs compared with the boundary integrals: the grid
+#: refined in the default box, and the finer grid's spacing in a box twice as wide.
+ENGINE_GRIDS = ((128, 8.0), (256, 8.0), (256, 16.0))
+
+
+@dataclass
+class EngineProbes:
+    """Each engine's flow at ENGINE_PROBES late in the run (mean over the last strain
+    unit): the pressure differences p(0, r) - p(r, 0) at r = 2 and 3 (free of the
+    pressure's constant, which the level set fixes by its mean over the box) and the
+    disturbance velocity u - u_shear, per run label."""
+
+    pressure_difference: dict[str, Array]  # (2,): r = 2, 3
+    disturbance: dict[str, Array]  # (probes, 2)
+    status: dict[str, str]
+
+
+def engine_probes(grids: tuple[tuple[int, float], ...] = ENGINE_GRIDS, t_end: float = 8.0,
+                  dt: float = 0.02) -> EngineProbes:
+    """A uniform vesicle (R_A 0.9, lambda 1, Ca 1, from its default shape at pi/4) in shear
+    to ``t_end``, where it tank-treads steadily: the boundary-integral engine (its
+    defaults) and the level-set engine at each (cells, box side) of ``grids`` (fixed steps
+    ``dt``)."""
+    base = {"physics": {"reduced_area": 0.9, "viscosity_ratio": 1.0, "capillary": 1.0},
+            "initial": {"inclination": float(np.pi / 4)},
+            "probes": {"points": [list(p) for p in ENGINE_PROBES]}}
+    runs = {"boundary integrals": run_ensemble([parse_config({
+        **base, "engine": "bim", "numerics": {"t_end": t_end}})])[0]}
+    for cells, box in grids:
+        runs[f"level set {cells}^2, box {box:g}"] = run_ensemble([parse_config({
+            **base, "engine": "levelset", "numerics": {"dt": dt, "t_end": t_end},
+            "output": {"save_every": max(1, round(0.1 / dt))},
+            "levelset": {"cells": cells, "box": [box, box]}})])[0]
+    out = EngineProbes({}, {}, {})
+    y = np.array([p[1] for p in ENGINE_PROBES])
+    for label, ds in runs.items():
+        late = ds["time"].values >= t_end - 1.0
+        p = np.nanmean(ds["probe_pressure"].values[late], axis=0)
+        u = np.nanmean(ds["probe_velocity_x"].values[late], axis=0) - y
+        v = np.nanmean(ds["probe_velocity_y"].values[late], axis=0)
+        out.pressure_difference[label] = np.array([p[0] - p[1], p[2] - p[3]])
+        out.disturbance[label] = np.column_stack([u, v])
+        out.status[label] = str(ds.attrs["status"])
+    return out
+
+
+#: The trembling map's viscosity ratios and amplitudes kappa_bar/C (R_A 0.9: 1/eps = 11.6).
+TREMBLING_RATIOS = (1.0, 2.0, 4.0, 8.0)
+TREMBLING_SCAN = (0.25, 0.5, 1.0, 2.0, 4.0, 8.0)
+
+
+@dataclass(frozen=True)
+class Motion:
+    """A run's regime (:func:`mcvesicle.regimes.classify` with its deformation, over the
+    last 70 %), half the peak-to-peak of its angle (rad), the relative peak-to-peak of D,
+    the mean mode-M amplitude of the shape (:func:`mode_amplitude`), and its status."""
+
+    regime: str
+    swing: float
+    shape: float
+    mode_shape: float
+    status: str
+
+
+def mode_amplitude(x: Array, y: Array, mode: int) -> Array:
+    """|r_M| / r_0 of each frame's shape (frames, points), r(theta) about the points' mean
+    = r_0 + sum_m Re(r_m e^(i m theta)): the trapezoidal Fourier coefficient over the
+    points' polar angles theta (each point weighted by its share of the turn). Mode 2 is
+    the deformation D measures; a mode-M pattern's own shape mode travels with the
+    material."""
+    z = (x - x.mean(axis=1, keepdims=True)) + 1j * (y - y.mean(axis=1, keepdims=True))
+    theta = np.unwrap(np.angle(z), axis=1)
+    turn = 2 * np.pi * np.sign(theta[:, -1:] - theta[:, :1])
+    closed = np.concatenate([theta[:, -1:] - turn, theta, theta[:, :1] + turn], axis=1)
+    weight = 0.5 * np.abs(closed[:, 2:] - closed[:, :-2])
+    r = np.abs(z)
+    r0 = np.sum(r * weight, axis=1) / np.sum(weight, axis=1)
+    rm = 2 * np.abs(np.sum(r * np.exp(-1j * mode * theta) * weight, axis=1)) / np.sum(
+        weight, axis=1)
+    return np.asarray(rm / r0, dtype=np.float64)
+
+
+def trembling_map(modes: tuple[int, ...], ratios: tuple[float, ...] = TREMBLING_RATIOS,
+                  amplitudes: tuple[float, ...] = TREMBLING_SCAN, points: int = 64,
+                  dt: float = 0.01, t_end: float = 40.0, reduced_area: float = 0.9
+                  ) -> dict[tuple[int, float, float], Motion]:
+    """{(M, lambda, kappa_bar/C): Motion} of the paper's family (Q 3, C 1, phase 0) at
+    ``reduced_area`` from the ellipse at pi/4, by the boundary-integral engine at N
+    ``points`` with fixed steps ``dt`` to ``t_end``."""
+    eps = float(eps_from_reduced_area(reduced_area))
+    keys = [(m, lam, k) for m in modes for lam in ratios for k in amplitudes if eps * k < 0.95]
+    configs = [family_config(eps, lam, m, k, "bim", points, dt, t_end) for m, lam, k in keys]
+    out = {}
+    for key, ds in zip(keys, run_ensemble(configs), strict=True):
+        regime, swing, status = _regime(ds, shape=True)
+        late = ds["time"].values >= 0.3 * t_end
+        d = ds["deformation"].values[late]
+        rm = mode_amplitude(ds["x"].values[late], ds["y"].values[late], key[0])
+        out[key] = Motion(regime, swing, float(np.ptp(d) / np.mean(d)) if d.size else np.nan,
+                          float(np.mean(rm)) if rm.size else np.nan, status)
+    return out
+
+
+def confirm_brackets(brackets: dict[tuple[int, float, float], Bracket], points: int = 128,
+                     dt: float = 0.005, t_end: float = 40.0
+                     ) -> dict[tuple[int, float, float], tuple[str | None, str | None]]:
+    """Rerun the two amplitudes that decide each bracket of :func:`tumbling_thresholds`
+    (keys (M, R_A, lambda)) at N ``points`` and steps ``dt``, in one ensemble: {key:
+    (regime below, regime above)}, None where the bracket has no such end. Where nothing
+    tumbled, the largest amplitude run is the one below."""
+    runs = []
+    for (m, ra, lam), b in brackets.items():
+        eps = float(eps_from_reduced_area(ra))
+        below = b.below if b.above is not None else b.largest
+        runs += [((m, ra, lam), side, family_config(eps, lam, m, k, "bim", points, dt, t_end))
+                 for side, k in (("below", below), ("above", b.above)) if k is not None]
+    verdicts: dict[tuple[int, float, float], dict[str, str]] = {key: {} for key in brackets}
+    for (key, side, _), ds in zip(runs, run_ensemble([c for _, _, c in runs]), strict=True):
+        verdicts[key][side] = _regime(ds)[0]
+    return {key: (v.get("below"), v.get("above")) for key, v in verdicts.items()}
+
+
+#: A synthetic case is recovered when M is exact and kappa_bar/C within this fraction.
+RECOVERED = 0.1
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """One fit of a synthetic case (the inference grids): the fit (None where it raised,
+    with the reason), its time, and whether it recovered the truth."""
+
+    fit: Fit | None
+    error: str
+    seconds: float
+    recovered: bool
+
+
+def recover(obs: Observation, mode: int, amplitude: float) -> Recovery:
+    """Fit ``obs`` with :func:`mcvesicle.inference.fit.infer`'s defaults and judge it
+    against the true ``mode`` and kappa_bar/C ``amplitude``."""
+    start = time.perf_counter()
+    try:
+        fit = infer(obs)
+    except Exception as err:  # a case that fails counts as not recovered, and says why
+        return Recovery(None, str(err), time.perf_counter() - start, False)
+    ok = (int(fit.mode.value) == mode
+          and abs(fit.kappa_bar_over_c.value / amplitude - 1) <= RECOVERED)
+    return Recovery(fit, "", time.perf_counter() - start, ok)

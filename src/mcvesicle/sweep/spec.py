@@ -5,6 +5,7 @@ A sweep file is TOML::
     [sweep]                      # optional
     name = "fig3b"
     batch = 1                    # BIM runs advanced together in one task (1: no batching)
+    discard = 0.2                # fraction of each run dropped as transient in the summary
 
     [base]                       # a whole configuration, exactly what load_config accepts
     engine = "theory"
@@ -41,7 +42,7 @@ from typing import Any
 import tomli_w
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
-from ..config import Config, Int, parse_config, read_toml
+from ..config import Config, Float, Int, parse_config, read_toml
 from ..errors import ConfigError
 from .axes import RangeAxis, schema_error
 
@@ -60,6 +61,7 @@ class _Options(BaseModel):
     model_config = _STRICT
     name: str = ""
     batch: Int = Field(default=1, ge=1, le=4096)
+    discard: Float = Field(default=0.2, ge=0.0, lt=1.0)
 
 
 class _SweepFile(BaseModel):
@@ -98,6 +100,7 @@ class SweepSpec:
     axes: dict[str, tuple[Any, ...]]
     name: str = ""
     batch: int = 1
+    discard: float = 0.2  # of each run, as transient, before the summary classifies it
     _points: tuple[Point, ...] = field(init=False, repr=False, compare=False)
 
     def __post_init__(self) -> None:
@@ -115,7 +118,7 @@ class SweepSpec:
     def to_toml(self) -> str:
         """The sweep with every range written out as its list of values."""
         data: dict[str, Any] = {
-            "sweep": {"name": self.name, "batch": self.batch},
+            "sweep": {"name": self.name, "batch": self.batch, "discard": self.discard},
             "base": self.base,
             "axes": {k: list(v) for k, v in self.axes.items()},
         }
@@ -221,7 +224,8 @@ def parse_sweep(data: dict[str, Any]) -> SweepSpec:
     for key in axes:
         if key.startswith("paper.") and "paper" not in raw.base:
             raise ConfigError(f"axes.{key}", "the base configuration has no [paper] table")
-    return SweepSpec(base=raw.base, axes=axes, name=raw.sweep.name, batch=raw.sweep.batch)
+    return SweepSpec(base=raw.base, axes=axes, name=raw.sweep.name, batch=raw.sweep.batch,
+                     discard=raw.sweep.discard)
 
 
 def load_sweep(path: str | Path) -> SweepSpec:

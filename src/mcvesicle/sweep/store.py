@@ -55,7 +55,8 @@ __all__ = [
 ]
 
 DISCARD = 0.2
-"""Fraction of each run dropped as transient before classifying its regime."""
+"""Fraction of each run dropped as transient before classifying its regime, unless the
+sweep file's ``[sweep] discard`` says otherwise."""
 
 SUMMARY_VARIABLES: tuple[str, ...] = (
     "status",
@@ -72,7 +73,7 @@ SUMMARY_VARIABLES: tuple[str, ...] = (
 
 _ATTRS: dict[str, dict[str, str]] = {
     "status": {"long_name": "run status: complete or failed: <reason>"},
-    "regime": {"long_name": "regime of motion (mcvesicle.regimes.classify, discard 0.2)"},
+    "regime": {"long_name": "regime of motion (mcvesicle.regimes.classify)"},
     "min_inclination_angle": {"long_name": "minimum inclination angle", "units": "rad"},
     "mean_inclination_angle": {"long_name": "mean inclination angle", "units": "rad"},
     "period": {"long_name": "period of the motion", "units": "strain"},
@@ -154,7 +155,7 @@ def remove_checkpoints(out_dir: str | os.PathLike[str], ids: Iterable[str]) -> l
     return _unlink_all([*found, *runs.glob("batch-*.ckpt")])
 
 
-def _viscosity(ds: xr.Dataset) -> float:
+def _viscosity(ds: xr.Dataset, discard: float = DISCARD) -> float:
     """The summary's ``viscosity`` of a run (NaN where the run has none)."""
     name = next((v for v in ("relative_viscosity", "total_intrinsic_viscosity",
                              "intrinsic_viscosity")
@@ -162,12 +163,12 @@ def _viscosity(ds: xr.Dataset) -> float:
     t = ds["time"].values
     if name is None or t.size < 2:
         return np.nan
-    series = ds[name].values[t >= t[0] + DISCARD * (t[-1] - t[0])]
+    series = ds[name].values[t >= t[0] + discard * (t[-1] - t[0])]
     series = series[np.isfinite(series)]
     return float(series.mean()) if series.size else np.nan
 
 
-def _row(path: Path) -> dict[str, Any]:
+def _row(path: Path, discard: float = DISCARD) -> dict[str, Any]:
     """Summary values of one run file (NaN and "" where a value is not defined). The regime
     and angles are those of a run with one vesicle (between walls: its inclination to the
     azimuthal direction)."""
@@ -187,7 +188,7 @@ def _row(path: Path) -> dict[str, Any]:
         row["area_error"] = float(np.max(np.abs(area / area[..., :1] - 1.0)))
     if row["status"] != "complete":
         return row
-    row["viscosity"] = _viscosity(ds)
+    row["viscosity"] = _viscosity(ds, discard)
     members = vesicles_of(ds)
     if len(members) != 1:
         return row
@@ -195,7 +196,7 @@ def _row(path: Path) -> dict[str, Any]:
     angle = one.get("azimuthal_inclination_angle", one["inclination_angle"])
     try:
         s = classify(one["time"].values, angle.values, one["deformation"].values,
-                     discard=DISCARD)
+                     discard=discard)
     except ValueError:  # too few samples, non-finite angle
         row["regime"] = "unclassified"
         return row
@@ -228,12 +229,16 @@ def build_summary(spec: SweepSpec, out_dir: str | os.PathLike[str]) -> xr.Datase
     ids = [run_id(config) for _, config in points]
     rows: dict[str, dict[str, Any]] = {}
     for rid in dict.fromkeys(ids):
-        rows[rid] = _row(run_path(out_dir, rid))
+        rows[rid] = _row(run_path(out_dir, rid), spec.discard)
     data: dict[str, xr.Variable] = {}
     for name in SUMMARY_VARIABLES[:-1]:
         column = [rows[rid][name] for rid in ids]
         dtype = object if isinstance(column[0], str) else np.float64
-        data[name] = xr.Variable(("run",), np.array(column, dtype=dtype), _ATTRS[name])
+        attrs = dict(_ATTRS[name])
+        if name == "regime":
+            attrs["long_name"] = ("regime of motion (mcvesicle.regimes.classify, "
+                                  f"discard {spec.discard:g})")
+        data[name] = xr.Variable(("run",), np.array(column, dtype=dtype), attrs)
     files = [f"runs/{rid}.nc" for rid in ids]
     data["file"] = xr.Variable(("run",), np.array(files, dtype=object), _ATTRS["file"])
     coords: dict[str, Any] = {"run": np.arange(len(points))}

@@ -32,7 +32,7 @@ from ...driver import Failure, Frames, check, drive, from_arrays, to_arrays
 from ...errors import ConfigError
 from ...geometry import Curve, crossed, gaps, upsample_periodic
 from ...initial import initial_points
-from ...io import CheckpointError, membrane_trajectory
+from ...io import CheckpointError, add_probes, membrane_trajectory
 from ...membrane import MaterialFields, elastic_force
 from ...probes import layer_flow
 from ...rheology import (
@@ -215,19 +215,6 @@ def _check_ensemble(configs: Sequence[Config]) -> None:
             raise ValueError("ensemble members differ in [output]")
         if c.probes != configs[0].probes:
             raise ValueError("ensemble members differ in [probes]")
-
-
-def _add_probes(ds: xr.Dataset, points: Array, values: Array) -> None:
-    """The flow at the probes (``[probes]``), values (time, probe, 3): u_x, u_y, p."""
-    ds["probe_x"] = ("probe", points[:, 0], {"long_name": "x of each probe", "units": "a"})
-    ds["probe_y"] = ("probe", points[:, 1], {"long_name": "y of each probe", "units": "a"})
-    for c, name, long_name, units in ((0, "probe_velocity_x", "x velocity", "a shear_rate"),
-                                      (1, "probe_velocity_y", "y velocity", "a shear_rate"),
-                                      (2, "probe_pressure", "pressure", "mu shear_rate")):
-        ds[name] = (("time", "probe"), values[:, :, c], {
-            "long_name": f"{long_name} of the fluid at each probe (NaN inside a membrane or "
-                         "too near one, and at t = 0)",
-            "units": units})
 
 
 def _add_azimuthal_inclination(ds: xr.Dataset, centre: Array) -> None:
@@ -530,7 +517,7 @@ class _Stepper:
         for i, (ds, config) in enumerate(zip(out, self.configs, strict=True)):
             end = ds.sizes["time"]
             if len(self.probe_points):
-                _add_probes(ds, self.probe_points, np.stack([p[i] for p in frames.probe])[:end])
+                add_probes(ds, self.probe_points, np.stack([p[i] for p in frames.probe])[:end])
             if self.coupled:
                 ds["minimum_gap"] = ("time", np.array([g[i] for g in frames.gap])[:end], {
                     "long_name": "distance from the membrane to the nearest other membrane "

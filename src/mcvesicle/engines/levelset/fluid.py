@@ -454,6 +454,14 @@ def velocity_at(grid: Grid, state: FlowState, x: Array, y: Array, wall_speed: fl
     return u_val, v_val, u_dx, u_dy, v_dx, v_dy
 
 
+def pressure_at(grid: Grid, state: FlowState, x: Array, y: Array) -> Array:
+    """The whole pressure at points, by bilinear interpolation between the cell centres
+    (second order where p is smooth); periodic in x, constant beyond the outermost rows
+    (within h/2 of a wall)."""
+    xc, yc = grid.centres
+    return _bilinear(state.p, xc[0], yc[:, 0], x, y, grid.width)[0]
+
+
 def _bilinear(field: Array, xs: Array, ys: Array, x: Array, y: Array, width: float
               ) -> tuple[Array, Array, Array]:
     """Bilinear interpolant of field (len(ys), len(xs)) on a grid periodic in x (spacing of

@@ -50,14 +50,14 @@ from threadpoolctl import threadpool_limits
 from ...config import Config
 from ...driver import Failure, Frames, check, drive, from_arrays, to_arrays
 from ...errors import DegenerateShapeError
-from ...geometry import Curve, interpolate_periodic, resample_equal_arclength
+from ...geometry import Curve, interpolate_periodic, points_inside, resample_equal_arclength
 from ...initial import initial_points
-from ...io import CheckpointError, membrane_trajectory
+from ...io import CheckpointError, add_probes, membrane_trajectory
 from ...membrane import material_fields
 from ...schemes import SBDF1, scheme_for
 from .contour import zero_contour
 from .coupling import coupled_step
-from .fluid import FlowSolver, FlowState, Grid, velocity_at
+from .fluid import FlowSolver, FlowState, Grid, pressure_at, velocity_at
 from .jet import Jet, NodeGrid, advect_all, hermite, trace_back
 from .material import extend, label_jets
 from .reinit import ClosedCurve, distance_jet, reinitialise
@@ -67,6 +67,9 @@ Array = NDArray[np.float64]
 Progress = Callable[[float], None]
 
 _JETS = ("phi", "cos", "sin")
+#: A probe within this many cells of the membrane is not read (NaN): the force is spread
+#: over DELTA_HALF_WIDTH cells on each side, and the interpolation reaches one more.
+PROBE_BAND = DELTA_HALF_WIDTH + 1
 _UNSOLVED = "the coupled solve did not reach levelset.linear_tol"
 
 
@@ -80,6 +83,7 @@ class _Frames(Frames):
     phi: list[Array] = field(default_factory=list)
     u: list[Array] = field(default_factory=list)
     v: list[Array] = field(default_factory=list)
+    probe: list[Array] = field(default_factory=list)  # (probes, 3): u_x, u_y, p, per frame
 
 
 @dataclass
@@ -190,6 +194,8 @@ class _Stepper:
         self.setup, self.jets0 = _setup(config)
         self.scheme = scheme_for(config.levelset.order)
         self.steps = round(config.numerics.t_end / config.numerics.dt)
+        probes = config.probes
+        self.probe_points = np.array(probes.points if probes else np.zeros((0, 2)), dtype=float)
 
     def init(self) -> _State:
         n = self.setup.n
@@ -300,7 +306,8 @@ class _Stepper:
         state.x, state.y, state.labels = x, y, labels
         if state.step % config.output.save_every == 0 or state.step == self.steps:
             state.frames.add(time=t, positions=np.concatenate([x - state.shift * setup.grid.h, y]),
-                             tension=state.tension, labels=labels, correction=state.correction)
+                             tension=state.tension, labels=labels, correction=state.correction,
+                             probe=self._probe(state))
             state.correction = 0.0
         every = config.levelset.fields_every
         if every and state.step % every == 0:
@@ -308,6 +315,30 @@ class _Stepper:
             uc, vc = _centres_velocity(state.flow)
             state.frames.add(field_time=t, phi=back(state.jets["phi"].phi), u=back(uc),
                              v=back(vc))
+
+    def _probe(self, state: _State) -> Array:
+        """The flow at the probes (probes, 3): u_x, u_y and p of the grid's flow
+        (:func:`.fluid.velocity_at`, :func:`.fluid.pressure_at`; the points given from the
+        box's centre, where the vesicle starts). NaN at t = 0, whose flow is the undisturbed
+        one, and inside the membrane or within PROBE_BAND cells of it."""
+        points, grid = self.probe_points, self.setup.grid
+        out = np.full((len(points), 3), np.nan)
+        if not len(points) or state.step == 0:
+            return out
+        # the grid fields are rolled by shift cells: a fixed point moves with them (and
+        # stays in the periodic box, where the recentred membrane lies whole)
+        x = (points[:, 0] + grid.width / 2 + state.shift * grid.h) % grid.width
+        y = points[:, 1]
+        u, v = velocity_at(grid, state.flow, x, y, wall_speed=self.setup.flow.wall_speed)[:2]
+        p = pressure_at(grid, state.flow, x, y)
+        membrane = np.column_stack([state.x, state.y])
+        gap = ((x[:, None] - membrane[None, :, 0] + grid.width / 2) % grid.width
+               - grid.width / 2)
+        distance = np.min(np.hypot(gap, y[:, None] - membrane[None, :, 1]), axis=1)
+        inside = points_inside(np.column_stack([x, y]), membrane)
+        read = ~inside & (distance > PROBE_BAND * grid.h)
+        out[read] = np.column_stack([u, v, p])[read]
+        return out
 
     def _membrane(self, state: _State) -> tuple[Array, Array, Array, float]:
         """Points, labels and the area error before correction, with the correction made."""
@@ -332,6 +363,10 @@ def _trajectory(config: Config, setup: _Setup, frames: _Frames, status: str) -> 
     ds["area_correction"] = ("time", np.array(frames.correction))
     ds["area_correction"].attrs["long_name"] = (
         "area added by the global area correction since the previous frame")
+    if config.probes is not None:
+        add_probes(ds, np.array(config.probes.points, dtype=float), np.stack(frames.probe),
+                   f"inside the membrane or within {PROBE_BAND} cells of it, and at t = 0; "
+                   "the pressure's constant fixed by its zero mean over the box")
     ds.attrs["scheme"] = f"SBDF{config.levelset.order}"
     ds.attrs["grid"] = f"{setup.grid.nx} x {setup.grid.ny}, h = {setup.grid.h:.6g}"
     if frames.field_time:
