@@ -1,7 +1,7 @@
 """Recovery of the material variation from a pressure series at a probe alone.
 
 Run: ``python benchmarks/inference_pressure.py [--probe X Y] [--model-error] [CASE ...]``
-(about half an hour on one core for all eight cases; give case indices to run some).
+(about an hour on one core for all eight cases; give case indices to run some).
 ``--model-error`` prints instead, per case, the rms difference of the fit's model at the
 true parameters from the truth, over the noise, for the fit's N 32 at steps of 0.01,
 0.005 and 0.0025 and for N 48 at 0.0025 (a minute). Each case is a
