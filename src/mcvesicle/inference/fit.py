@@ -426,7 +426,7 @@ def reduced_area_from_pressure(obs: Observation, options: Options) -> float:
     """The reduced area whose uniform membrane has the data's mean pressure at the probe
     after the first strain unit (interpolated in log(1 - R_A) between the runs of
     PRESSURE_REDUCED_AREAS at the angle's step): where the full simulations start it
-    when neither the angle nor D gives one. The material varies the pressure about about
+    when neither the angle nor D gives one. The material varies the pressure about
     that level; NOMINAL_REDUCED_AREA where no uniform membrane matches."""
     assert obs.pressure is not None
     late = (obs.tau >= 1.0) & np.isfinite(obs.pressure)
@@ -591,17 +591,15 @@ def infer(obs: Observation, options: Options = Options(),
     floor = 1e-6 if obs.angle is not None else 1e-4 * float(np.nanstd(observed))
     target = EXPLAINED * max(noise, floor)
     theory: _Theory | None = None
-    if obs.angle is not None:
+    if obs.angle is not None or options.model == "theory":  # refused without an angle
         say("theory fit (M = 2)")
         theory = fit_theory(obs, options.viscosity_ratio)
-    elif options.model == "theory":
-        raise DataError(f"{obs.source}: the theory fits an inclination_angle series; these "
-                        "data have none (use --model auto or bim)")
     notes = list(theory.notes) if theory is not None else [
         "the theory predicts no pressure: the full simulations fit the pressure series"]
-    usable = theory is not None and theory.failure is None
-    explained = theory is not None and usable and theory.rms <= target
-    if theory is not None and not usable:
+    # the theory's solution, if it can start the next stage
+    solution = theory if theory is not None and theory.failure is None else None
+    explained = solution is not None and solution.rms <= target
+    if theory is not None and solution is None:
         notes.append(f"the M = 2 theory does not fit these data ({theory.failure})")
     if theory is not None and (options.model == "theory"
                                or (options.model == "auto" and explained)):
@@ -618,7 +616,8 @@ def infer(obs: Observation, options: Options = Options(),
             ra = reduced_area_from_deformation(float(np.mean(obs.deformation)))
         else:  # the simulations fit the reduced area, from the theory's if it has one
             if theory is not None:
-                ra = theory.reduced_area.value if usable else NOMINAL_REDUCED_AREA
+                ra = solution.reduced_area.value if solution is not None else (
+                    NOMINAL_REDUCED_AREA)
             else:
                 say("reduced area from the mean pressure")
                 ra = reduced_area_from_pressure(obs, options)
@@ -637,10 +636,10 @@ def infer(obs: Observation, options: Options = Options(),
         for m in order:
             say(f"boundary-integral fit, M = {m}")
             # The theory's solution starts M = 2; for other modes it means nothing.
-            start = ((theory.k.value, theory.psi.value, theory.phi0.value)
-                     if m == 2 and theory is not None and usable else None)
-            lam0 = (theory.viscosity_ratio.value if m == 2 and theory is not None and usable
-                    else 1.0)
+            theirs = solution if m == 2 else None
+            start = ((theirs.k.value, theirs.psi.value, theirs.phi0.value)
+                     if theirs is not None else None)
+            lam0 = theirs.viscosity_ratio.value if theirs is not None else 1.0
             results.append(fit_bim(obs, m, ra, lam_given, lam0, start, options))
             if min(r.rms for r in results) <= target:
                 break

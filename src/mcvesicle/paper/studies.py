@@ -22,7 +22,7 @@ from ..inference.data import Observation
 from ..inference.fit import Fit, infer
 from ..parameters import eps_from_reduced_area
 from ..regimes import classify
-from ..simulate import run_ensemble
+from ..simulate import run, run_ensemble
 
 Array = NDArray[np.float64]
 
@@ -268,13 +268,13 @@ def engine_probes(grids: tuple[tuple[int, float], ...] = ENGINE_GRIDS, t_end: fl
     base = {"physics": {"reduced_area": 0.9, "viscosity_ratio": 1.0, "capillary": 1.0},
             "initial": {"inclination": float(np.pi / 4)},
             "probes": {"points": [list(p) for p in ENGINE_PROBES]}}
-    runs = {"boundary integrals": run_ensemble([parse_config({
-        **base, "engine": "bim", "numerics": {"t_end": t_end}})])[0]}
+    runs = {"boundary integrals": run(parse_config({
+        **base, "engine": "bim", "numerics": {"t_end": t_end}}))}
     for cells, box in grids:
-        runs[f"level set {cells}^2, box {box:g}"] = run_ensemble([parse_config({
+        runs[f"level set {cells}^2, box {box:g}"] = run(parse_config({
             **base, "engine": "levelset", "numerics": {"dt": dt, "t_end": t_end},
             "output": {"save_every": max(1, round(0.1 / dt))},
-            "levelset": {"cells": cells, "box": [box, box]}})])[0]
+            "levelset": {"cells": cells, "box": [box, box]}}))
     out = EngineProbes({}, {}, {})
     y = np.array([p[1] for p in ENGINE_PROBES])
     for label, ds in runs.items():
